@@ -1,0 +1,94 @@
+"""Detection benchmark: stage timings on a point-cloud file.
+
+    python -m benchmarks.detection --cloud ../shared/data/real-scans/table_mug.pcd \\
+        --num-samples 500 [--channels 15|12|3|kappler] [--viewpoint X Y Z ...] --json
+
+Prints one JSON object: cloud sizes, candidate count and the median seconds per stage over
+--repeat runs (after one warm-up run that loads libraries and builds caches). ``classify`` is
+null until a trained model exists.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import sys
+
+import numpy as np
+
+from services.detection.cloud import ViewCloud
+from services.detection.cloud_files import read_points
+from services.detection.parallel import resolve_workers
+from services.detection.params import REPRESENTATIONS, CandidateParams, ImageParams
+from services.detection.pipeline import STAGES, run_detection
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="python -m benchmarks.detection",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--cloud", required=True, help="PCD or PLY file")
+    p.add_argument("--num-samples", type=int, default=500)
+    p.add_argument("--channels", choices=REPRESENTATIONS, default="15")
+    p.add_argument(
+        "--viewpoint",
+        type=float,
+        nargs=3,
+        action="append",
+        metavar=("X", "Y", "Z"),
+        help="camera position (repeat for several; default: the origin)",
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=0, help="threads (0: one per CPU)")
+    p.add_argument("--repeat", type=int, default=3, help="timed runs (median reported)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    points = read_points(args.cloud)
+    viewpoints = np.array(args.viewpoint) if args.viewpoint else None
+    cloud = ViewCloud.create(points, viewpoints=viewpoints)
+    params = CandidateParams(num_samples=args.num_samples, seed=args.seed, workers=args.workers)
+    image_params = ImageParams(representation=args.channels)
+    run_detection(cloud, params, image_params)  # warm-up
+    runs = [run_detection(cloud, params, image_params) for _ in range(max(1, args.repeat))]
+    seconds: dict[str, float | None] = {}
+    for stage in (*STAGES, "total"):
+        values = [r.seconds[stage] for r in runs]
+        seconds[stage] = None if any(v is None for v in values) else statistics.median(values)
+    last = runs[-1]
+    result = {
+        "cloud": args.cloud,
+        "points_in": len(points),
+        "points_after_voxel": len(last.candidates.prepared.points),
+        "num_samples": int(last.candidates.num_samples),
+        "num_candidates": len(last.candidates.grasps),
+        "channels": args.channels,
+        "seconds": seconds,
+        "candidates_plus_images_s": seconds["candidates"] + seconds["images"],
+        "total_runs_s": [r.seconds["total"] for r in runs],
+        "workers": resolve_workers(args.workers),
+        "machine": f"{platform.machine()}, {resolve_workers(0)} CPUs, Python "
+        f"{platform.python_version()}",
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(
+            f"{args.cloud}: {result['points_in']} points, {result['points_after_voxel']} "
+            f"after voxels, {result['num_candidates']} candidates from "
+            f"{result['num_samples']} samples ({args.channels} channels)"
+        )
+        for stage, value in seconds.items():
+            print(f"  {stage:<11} {'-' if value is None else f'{value:.3f} s'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""graspd services: detection, planner and robot, sharing only the schema and services.common."""

@@ -1,0 +1,1 @@
+"""Helpers shared by every service: errors, rigid transforms, validation."""

@@ -1,0 +1,1 @@
+"""GPD detection core (transport-free): candidates, grasp images and, later, the classifier."""

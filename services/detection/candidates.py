@@ -1,0 +1,125 @@
+"""Step 1 of Algorithm 1, end to end: CV, C_G and theta in; a batch of grasp candidates out."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from services.common.errors import InvalidArgumentError
+from services.detection.cloud import GraspRegion, ViewCloud
+from services.detection.grasps import Grasps
+from services.detection.hand import HandGeometry
+from services.detection.hand_search import ClosingRegionPoints, HandSearchResult, search_hands
+from services.detection.images import grasp_images, num_channels
+from services.detection.local_frames import estimate_frames
+from services.detection.neighbors import NeighborIndex
+from services.detection.parallel import map_chunks
+from services.detection.params import CandidateParams, ImageParams
+from services.detection.preprocess import PreparedCloud, prepare_cloud
+
+
+@dataclass(frozen=True)
+class CandidateSet:
+    grasps: Grasps
+    closing: ClosingRegionPoints
+    prepared: PreparedCloud
+    hand: HandGeometry
+    num_samples: int  # samples drawn from C_G (before frames without neighbours are dropped)
+    orientation: np.ndarray  # (N,) index into hand_search.orientation_angles of each candidate
+    timings: dict[str, float] = field(default_factory=dict)
+
+    workers: int = 0
+
+    def images(self, params: ImageParams | None = None, dtype: type = np.uint8) -> np.ndarray:
+        """Grasp images of every candidate (see images.py for the channel layout)."""
+        params = params or ImageParams()
+        t0 = time.perf_counter()
+        n = len(self.grasps)
+        out = np.zeros((n, num_channels(params.representation), params.size, params.size), dtype)
+
+        def chunk(lo: int, hi: int) -> None:
+            grasp_images(
+                self.grasps[lo:hi],
+                self.closing.subset(lo, hi),
+                self.prepared.normals,
+                self.prepared.visibility,
+                self.hand,
+                params,
+                dtype,
+                out[lo:hi],
+            )
+
+        map_chunks(chunk, n, self.workers)
+        self.timings["images"] = time.perf_counter() - t0
+        return out
+
+
+def region_samples(
+    prepared: PreparedCloud, region: GraspRegion | None, num_samples: int, seed: int
+) -> np.ndarray:
+    """Draw up to ``num_samples`` sample positions uniformly at random from C_G."""
+    rng = np.random.default_rng(seed)
+    if region is not None and region.sample_points is not None:
+        pool = region.sample_points
+    else:
+        if region is None:
+            candidates = np.arange(len(prepared.points))
+        elif region.indices is not None:
+            n_in = len(prepared.voxel_of_input)
+            bad = (region.indices < 0) | (region.indices >= n_in)
+            if bad.any():
+                raise InvalidArgumentError(
+                    "region.indices",
+                    f"index {int(region.indices[bad][0])} is out of range for {n_in} points",
+                )
+            voxels = prepared.voxel_of_input[region.indices]
+            candidates = np.unique(voxels[voxels >= 0])
+            if len(candidates) == 0:
+                raise InvalidArgumentError(
+                    "region.indices",
+                    "none of these points survives preprocessing "
+                    "(all are non-finite or outside the workspace)",
+                )
+        else:
+            assert region.box is not None
+            candidates = np.flatnonzero(region.box.contains(prepared.points))
+            if len(candidates) == 0:
+                raise InvalidArgumentError("region.box", "holds no point of the cloud")
+        pool = prepared.points[candidates]
+    if len(pool) > num_samples:
+        pool = pool[np.sort(rng.choice(len(pool), size=num_samples, replace=False))]
+    return pool
+
+
+def sample_grasp_candidates(
+    cloud: ViewCloud,
+    hand: HandGeometry | None = None,
+    params: CandidateParams | None = None,
+    region: GraspRegion | None = None,
+) -> CandidateSet:
+    hand = hand or HandGeometry()
+    params = params or CandidateParams()
+    timings: dict[str, float] = {}
+    prepared = prepare_cloud(cloud, params, timings)
+    t0 = time.perf_counter()
+    samples = region_samples(prepared, region, params.num_samples, params.seed)
+    index = NeighborIndex(prepared.points)
+    frames = estimate_frames(
+        index, prepared.normals, samples, params.frame_radius, params.frame_max_nn
+    )
+
+    def chunk(lo: int, hi: int) -> HandSearchResult:
+        return search_hands(index, prepared.points, frames[lo:hi], hand, params, cloud.frame_id)
+
+    parts = map_chunks(chunk, len(frames.samples), params.workers, min_chunk=32)
+    grasps = Grasps.concatenate([p.grasps for p in parts])
+    closing = ClosingRegionPoints.concatenate(
+        [p.closing for p in parts], [len(p.grasps) for p in parts]
+    )
+    timings["candidates"] = time.perf_counter() - t0
+    orientation = np.concatenate([p.orientation for p in parts])
+    return CandidateSet(
+        grasps, closing, prepared, hand, len(samples), orientation, timings, params.workers
+    )

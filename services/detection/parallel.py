@@ -1,0 +1,50 @@
+"""Run batch work on all cores with threads.
+
+The heavy steps are numpy and open3d calls that release the GIL, so splitting a batch into one
+contiguous chunk per core and running the chunks on threads uses both cores of a small machine
+without copying the cloud into worker processes. Results do not depend on the number of
+workers: chunks are contiguous and reassembled in order.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
+
+import numpy as np
+
+T = TypeVar("T")
+
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+
+
+def available_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def resolve_workers(workers: int) -> int:
+    """0 means one worker per available CPU."""
+    return available_cpus() if workers <= 0 else workers
+
+
+def chunk_bounds(n: int, workers: int, min_chunk: int = 64) -> list[tuple[int, int]]:
+    """Contiguous [lo, hi) chunks covering range(n), at most ``workers`` of them."""
+    parts = max(1, min(workers, n // min_chunk))
+    edges = np.linspace(0, n, parts + 1).astype(int)
+    return [(int(a), int(b)) for a, b in itertools.pairwise(edges)]
+
+
+def map_chunks(fn: Callable[[int, int], T], n: int, workers: int, min_chunk: int = 64) -> list[T]:
+    bounds = chunk_bounds(n, resolve_workers(workers), min_chunk)
+    if len(bounds) == 1:
+        return [fn(*bounds[0])]
+    pool = _POOLS.get(len(bounds))
+    if pool is None:
+        pool = _POOLS[len(bounds)] = ThreadPoolExecutor(len(bounds), thread_name_prefix="graspd")
+    return list(pool.map(lambda b: fn(*b), bounds))

@@ -1,0 +1,43 @@
+"""Detection pipeline runs with per-stage timings, shared by the CLI, the demo and benchmarks."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from services.detection.candidates import CandidateSet, sample_grasp_candidates
+from services.detection.cloud import GraspRegion, ViewCloud
+from services.detection.hand import HandGeometry
+from services.detection.params import CandidateParams, ImageParams
+
+STAGES = ("preprocess", "normals", "candidates", "images", "classify")
+
+
+@dataclass(frozen=True)
+class DetectionRun:
+    candidates: CandidateSet
+    images: np.ndarray
+    seconds: dict[str, float | None]  # per stage and "total"; classify is None without a model
+
+    @property
+    def points_held(self) -> np.ndarray:
+        """Cloud points between the fingers of each candidate."""
+        return np.bincount(self.candidates.closing.candidate, minlength=len(self.candidates.grasps))
+
+
+def run_detection(
+    cloud: ViewCloud,
+    params: CandidateParams | None = None,
+    image_params: ImageParams | None = None,
+    hand: HandGeometry | None = None,
+    region: GraspRegion | None = None,
+) -> DetectionRun:
+    t0 = time.perf_counter()
+    cs = sample_grasp_candidates(cloud, hand, params, region)
+    images = cs.images(image_params)
+    total = time.perf_counter() - t0
+    seconds: dict[str, float | None] = {s: cs.timings.get(s) for s in STAGES}
+    seconds["total"] = total
+    return DetectionRun(cs, images, seconds)

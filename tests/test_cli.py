@@ -1,0 +1,60 @@
+"""The graspd command: candidates as JSON, clear errors for bad input."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import open3d as o3d
+from graspd.cli import main
+
+
+def _write_ply(path: Path, points: np.ndarray) -> None:
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    assert o3d.io.write_point_cloud(str(path), pcd)
+
+
+def test_candidates_json(tmp_path, capsys):
+    from services.detection.raycast import render_points
+    from tests.scenes import box_mesh
+
+    pts = render_points(
+        [box_mesh((0.05, 0.06, 0.1))], np.array([0.0, -0.4, 0.4]), np.array([0.0, 0.0, 0.05])
+    )
+    scan = tmp_path / "box.ply"
+    _write_ply(scan, pts)
+    out = tmp_path / "out" / "grasps.json"
+    rc = main(
+        [
+            "candidates",
+            str(scan),
+            "--viewpoint",
+            "0",
+            "-0.4",
+            "0.4",
+            "--num-samples",
+            "60",
+            "--json",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    doc = json.loads(out.read_text())
+    assert len(doc["grasps"]) > 10
+    g = doc["grasps"][0]
+    rot = np.stack([g["approach"], g["binormal"], g["axis"]], axis=1)
+    assert np.allclose(rot.T @ rot, np.eye(3), atol=1e-6)
+    assert set(g["quaternion"]) == {"x", "y", "z", "w"}
+    assert 0 < g["width_m"] < 0.1 and g["score"] is None
+    assert not list(out.parent.glob(".grasps.json.*")), "no temporary file is left behind"
+
+
+def test_missing_file_is_a_clear_error(tmp_path, capsys):
+    assert main(["candidates", str(tmp_path / "nope.pcd")]) == 2
+    assert "cloud: no such file" in capsys.readouterr().err
+
+
+def test_bad_number_of_samples(tmp_path, capsys):
+    scan = tmp_path / "p.ply"
+    _write_ply(scan, np.random.default_rng(0).random((50, 3)))
+    assert main(["candidates", str(scan), "--num-samples", "0"]) == 2
+    assert "num_samples: must be a positive integer" in capsys.readouterr().err
