@@ -44,6 +44,12 @@ class ClosingRegionPoints:
         m = (self.candidate >= lo) & (self.candidate < hi)
         return ClosingRegionPoints(self.candidate[m] - lo, self.point[m], self.local[m])
 
+    def reordered(self, order: np.ndarray) -> ClosingRegionPoints:
+        """Renumber candidates after the batch was permuted: new index i held old order[i]."""
+        new_id = np.empty(len(order), dtype=np.int64)
+        new_id[order] = np.arange(len(order))
+        return ClosingRegionPoints(new_id[self.candidate], self.point, self.local)
+
     @classmethod
     def concatenate(cls, parts: list[ClosingRegionPoints], sizes: list[int]) -> ClosingRegionPoints:
         """Join the closing regions of consecutive batches holding ``sizes`` candidates each."""

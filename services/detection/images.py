@@ -66,12 +66,30 @@ def points_in_closing_regions(
     centre_local = np.array([0.5 * hand.depth, 0.0, 0.0])
     centres = grasps.positions + grasps.rotations @ centre_local
     radius = float(np.linalg.norm([0.5 * hand.depth, ihw, 0.5 * hand.height]))
-    nbr, g = index.within(centres, radius)
-    d = points[nbr] - grasps.positions[g]
-    local = np.einsum("nji,nj->ni", grasps.rotations[g], d)
-    inside = (local[:, 0] >= 0) & (local[:, 0] <= hand.depth) & (np.abs(local[:, 1]) < ihw)
-    inside &= np.abs(local[:, 2]) <= 0.5 * hand.height
-    return ClosingRegionPoints(g[inside], nbr[inside], local[inside].astype(np.float32))
+    nbr, per_grasp = index.within_grouped(centres, radius)
+    # Column-wise (SoA) with np.take / np.repeat: the pairs number millions on dense meshes.
+    d = [
+        np.take(np.ascontiguousarray(points[:, i]), nbr)
+        - np.repeat(grasps.positions[:, i], per_grasp)
+        for i in range(3)
+    ]
+    rot = grasps.rotations
+
+    def coord(axis: int, rows: np.ndarray | None = None) -> np.ndarray:
+        cols = [rot[:, j, axis] for j in range(3)]
+        if rows is None:
+            return sum(d[j] * np.repeat(cols[j], per_grasp) for j in range(3))
+        return sum(d[j][rows] * np.take(cols[j], g[rows]) for j in range(3))
+
+    g = np.repeat(np.arange(len(grasps)), per_grasp)
+    z = coord(2)
+    keep = np.flatnonzero(np.abs(z) <= 0.5 * hand.height)
+    x = coord(0, keep)
+    y = coord(1, keep)
+    inside = (x >= 0) & (x <= hand.depth) & (np.abs(y) < ihw)
+    rows = keep[inside]
+    local = np.stack([x[inside], y[inside], z[rows]], axis=1).astype(np.float32)
+    return ClosingRegionPoints(g[rows], nbr[rows], local)
 
 
 def _voxel_indices(local: np.ndarray, hand: HandGeometry, size: int) -> np.ndarray:

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from services.detection.candidates import CandidateSet, sample_grasp_candidates
+from services.detection.classifier import GraspClassifier
 from services.detection.cloud import GraspRegion, ViewCloud
 from services.detection.hand import HandGeometry
 from services.detection.params import CandidateParams, ImageParams
@@ -33,10 +34,28 @@ def run_detection(
     image_params: ImageParams | None = None,
     hand: HandGeometry | None = None,
     region: GraspRegion | None = None,
+    classifier: GraspClassifier | None = None,
 ) -> DetectionRun:
+    """Candidates, their images and, with a classifier, their scores (grasps best first).
+
+    The images follow the classifier's representation when one is given."""
+    if classifier is not None:
+        image_params = ImageParams(representation=classifier.representation)
     t0 = time.perf_counter()
     cs = sample_grasp_candidates(cloud, hand, params, region)
     images = cs.images(image_params)
+    if classifier is not None:
+        t1 = time.perf_counter()
+        scores = classifier.score(images)
+        cs.timings["classify"] = time.perf_counter() - t1
+        order = np.argsort(-scores, kind="stable")
+        cs = replace(
+            cs,
+            grasps=cs.grasps.with_scores(scores)[order],
+            closing=cs.closing.reordered(order),
+            orientation=cs.orientation[order],
+        )
+        images = images[order]
     total = time.perf_counter() - t0
     seconds: dict[str, float | None] = {s: cs.timings.get(s) for s in STAGES}
     seconds["total"] = total

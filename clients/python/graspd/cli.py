@@ -91,6 +91,22 @@ def _synthetic_scene() -> ViewCloud:
     return multi_view_cloud([table, box, can], vps, target, width=480, height=360)
 
 
+def _default_classifier():
+    from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier
+
+    path = DEFAULT_WEIGHTS["15"]
+    return GraspClassifier.load(path) if path.is_file() else None
+
+
+def _print_scored(run: DetectionRun, top: int) -> None:
+    g = run.candidates.grasps
+    print(f"{'#':>3}  {'score':>5}  {'position (m)':<26} {'approach':<22} {'width':>7}")
+    for i in range(min(top, len(g))):
+        p = " ".join(f"{v:+.3f}" for v in g.positions[i])
+        a = " ".join(f"{v:+.2f}" for v in g.approaches[i])
+        print(f"{i + 1:>3}  {g.scores[i]:5.3f}  {p:<26} {a:<22} {g.widths[i] * 100:5.1f}cm")
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     scan = Path(args.cloud) if args.cloud else DEMO_SCAN
     if scan.is_file():
@@ -98,14 +114,21 @@ def cmd_demo(args: argparse.Namespace) -> int:
     else:
         print(f"{scan} not found: using a synthetic scene (box and can on a table)")
         cloud, label = _synthetic_scene(), "synthetic scene"
-    run = run_detection(cloud, CandidateParams(num_samples=args.num_samples, seed=args.seed))
+    classifier = _default_classifier()
+    params = CandidateParams(num_samples=args.num_samples, seed=args.seed)
+    run = run_detection(cloud, params, classifier=classifier)
     _summary(run, label)
-    print(
-        f"{len(run.images)} grasp images of {run.images.shape[1]} x {run.images.shape[2]} x "
-        f"{run.images.shape[3]}. No classifier is trained yet, so candidates are unscored;"
-    )
-    print("listed: those with the most points between the fingers.")
-    _print_table(run, args.top)
+    if classifier is None:
+        print("No trained weights found: candidates are unscored; listed: those with the most")
+        print("points between the fingers.")
+        _print_table(run, args.top)
+    else:
+        g = run.candidates.grasps
+        print(
+            f"scored by LeNet ({classifier.representation} channels): "
+            f"{int((g.scores >= 0.5).sum())} of {len(g)} candidates above 0.5; best first:"
+        )
+        _print_scored(run, args.top)
     return 0
 
 
@@ -120,6 +143,69 @@ def cmd_candidates(args: argparse.Namespace) -> int:
     else:
         _summary(run, args.scan)
         _print_table(run, args.top)
+    return 0
+
+
+def cmd_dataset_generate(args: argparse.Namespace) -> int:
+    import logging
+
+    from services.common.validation import positive_int
+    from services.detection.training.dataset import run_generation, shard_specs
+    from services.detection.training.objects import resolve_object_set
+
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    objects = resolve_object_set(args.objects)
+    positive_int(args.views, "views")
+    kind = args.kind or ("cad" if args.objects == "cad" else "real")
+    specs = shard_specs(
+        objects, args.views, args.seed, kind, args.samples_per_view, args.max_examples
+    )
+    manifest = run_generation(
+        specs, args.out, args.workers, args.scheduler, progress=not args.quiet
+    )
+    print(json.dumps(manifest, indent=1))
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from services.detection.training.dataset import load_split
+    from services.detection.training.train import SolverParams, train
+
+    data = load_split(args.data, "train", args.channels)
+    test = load_split(args.data, "test", args.channels) if not args.no_eval else None
+    solver = SolverParams(
+        iterations=args.iterations,
+        seed=args.seed,
+        eval_every=args.eval_every,
+        checkpoint_every=args.checkpoint_every,
+    )
+    meta = train(data, args.out, args.channels, solver, test, args.init, progress=not args.quiet)
+    last = meta["curve"][-1] if meta["curve"] else {}
+    print(
+        json.dumps(
+            {
+                "weights": args.out,
+                "iterations": meta["iterations"],
+                "train_examples": meta["train_examples"],
+                **last,
+            }
+        )
+    )
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from services.detection.training.evaluate import evaluate
+
+    split = None if args.split == "all" else args.split
+    result = evaluate(args.weights, args.data, split, args.channels)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(
+            f"{result['examples']} examples ({result['split']}): accuracy "
+            f"{result['accuracy']:.3f}, recall at 99% precision {result['rahp_99']:.3f}"
+        )
     return 0
 
 
@@ -153,6 +239,56 @@ def build_parser() -> argparse.ArgumentParser:
     cand.add_argument("--top", type=int, default=10)
     cand.add_argument("--json", metavar="OUT.json", help="write every candidate as JSON")
     cand.set_defaults(fn=cmd_candidates)
+
+    ds = sub.add_parser("dataset", help="training data").add_subparsers(
+        dest="action", required=True
+    )
+    gen = ds.add_parser("generate", help="render views, label candidates, store images")
+    gen.add_argument(
+        "--objects",
+        required=True,
+        help="train, test, cad, or a comma-separated list of object names",
+    )
+    gen.add_argument("--views", type=int, required=True, help="stereo views per object")
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--out", required=True, help="dataset folder (resumable)")
+    gen.add_argument(
+        "--kind",
+        choices=("real", "cad"),
+        help="noisy or ideal views (default: cad for --objects cad, else real)",
+    )
+    gen.add_argument("--samples-per-view", type=int, default=60)
+    gen.add_argument("--max-examples", type=int, default=100, help="per view, balanced")
+    gen.add_argument("--workers", type=int, default=0, help="processes (0: one per CPU)")
+    gen.add_argument("--scheduler", help="Dask scheduler address (default: a process pool)")
+    gen.add_argument("--quiet", action="store_true", help="no progress bar")
+    gen.set_defaults(fn=cmd_dataset_generate)
+
+    tr = sub.add_parser("train", help="train LeNet on a dataset folder (resumes)")
+    tr.add_argument("--data", required=True)
+    tr.add_argument("--channels", choices=REPRESENTATIONS, default="15")
+    tr.add_argument("--out", required=True, help="weights file (.pt); checkpoint beside it")
+    tr.add_argument("--iterations", type=int, default=10000)
+    tr.add_argument("--init", help="weights to start from (pretraining)")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--eval-every", type=int, default=500)
+    tr.add_argument("--checkpoint-every", type=int, default=500)
+    tr.add_argument("--no-eval", action="store_true", help="no learning curve on the test split")
+    tr.add_argument("--quiet", action="store_true")
+    tr.set_defaults(fn=cmd_train)
+
+    ev = sub.add_parser("evaluate", help="accuracy and recall at 99%% precision")
+    ev.add_argument("--weights", help="weights file (default: the shipped model)")
+    ev.add_argument("--data", required=True)
+    ev.add_argument(
+        "--channels",
+        choices=REPRESENTATIONS,
+        default="15",
+        help="which shipped model without --weights",
+    )
+    ev.add_argument("--split", choices=("test", "train", "all"), default="test")
+    ev.add_argument("--json", action="store_true")
+    ev.set_defaults(fn=cmd_evaluate)
     return p
 
 

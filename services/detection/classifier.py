@@ -1,0 +1,63 @@
+"""Step 2 of Algorithm 1: score grasp images with a trained LeNet.
+
+Weights files are torch.save'd dicts: {"state_dict", "channels", "representation", "size",
+"meta"}. The default models ship in services/detection/models/ (see MODEL_CARD.md there).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from services.common.errors import InvalidArgumentError
+from services.detection.lenet import LeNet
+
+MODELS_DIR = Path(__file__).resolve().parent / "models"
+DEFAULT_WEIGHTS = {"15": MODELS_DIR / "lenet_15.pt", "3": MODELS_DIR / "lenet_3.pt"}
+
+
+def sha256(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@dataclass
+class GraspClassifier:
+    net: LeNet
+    representation: str
+    meta: dict = field(default_factory=dict)
+    batch_size: int = 256
+
+    @classmethod
+    def load(cls, path: str | Path | None = None, representation: str = "15") -> GraspClassifier:
+        p = Path(path) if path else DEFAULT_WEIGHTS.get(representation)
+        if p is None or not p.is_file():
+            raise InvalidArgumentError(
+                "weights",
+                f"no weights file at {p}"
+                if p
+                else f"no default weights for representation {representation!r}",
+            )
+        doc = torch.load(p, map_location="cpu", weights_only=False)
+        net = LeNet(doc["channels"], doc.get("size", 60))
+        net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
+        net.eval()
+        return cls(net, doc["representation"], doc.get("meta", {}))
+
+    @torch.inference_mode()
+    def score(self, images: np.ndarray) -> np.ndarray:
+        """Probability of a grasp for each (N, C, size, size) uint8 image."""
+        if images.ndim != 4 or images.shape[1] != self.net.channels:
+            raise InvalidArgumentError(
+                "images",
+                f"expected (N, {self.net.channels}, {self.net.size}, {self.net.size}),"
+                f" got {images.shape}",
+            )
+        out = np.empty(len(images), dtype=np.float64)
+        for lo in range(0, len(images), self.batch_size):
+            batch = torch.from_numpy(np.ascontiguousarray(images[lo : lo + self.batch_size]))
+            out[lo : lo + len(batch)] = torch.softmax(self.net(batch), dim=1)[:, 1].numpy()
+        return out

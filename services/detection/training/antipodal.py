@@ -1,0 +1,103 @@
+"""Training labels: does a frictionless antipodal grasp exist on the full mesh (section III-D)?
+
+A frictionless antipodal grasp: at both contacts the surface normal is anti-parallel to the
+direction its finger closes, and the contacts lie on one line along the closing direction. The
+paper softens this for imperfect meshes by letting every vertex move by up to 1 mm and asking
+whether an antipodal grasp exists under some perturbation. Here that becomes:
+
+- contact regions: as the fingers close along the binormal, the left finger first meets the
+  mesh points with the smallest y in the closing region, the right the largest; any point
+  within 2 x 1 mm of that extreme may become the contact after perturbation;
+- normals: moving a vertex by 1 mm tilts the faces around it; at the mesh scales here (faces of
+  a few mm) we allow a contact normal within 15 degrees of the closing direction;
+- co-linearity: a left and a right contact whose (approach, axis) coordinates differ by at most
+  2 x 1 mm.
+
+The mesh is represented by dense surface samples (one per 1.5 x 1.5 mm, finer than the 2 mm
+contact band) with their
+face normals, and every candidate of a batch is evaluated at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from services.detection.grasps import Grasps
+from services.detection.hand import HandGeometry
+from services.detection.images import points_in_closing_regions
+from services.detection.neighbors import NeighborIndex
+
+
+@dataclass(frozen=True)
+class AntipodalParams:
+    perturbation_m: float = 0.001
+    normal_tolerance_deg: float = 15.0
+    sample_spacing_m: float = 0.0015
+    max_samples: int = 120_000
+
+
+@dataclass(frozen=True)
+class MeshSurface:
+    points: np.ndarray  # (S, 3)
+    normals: np.ndarray  # (S, 3) outward face normals
+    index: NeighborIndex
+
+    @classmethod
+    def from_trimesh(cls, mesh, params: AntipodalParams, seed: int = 0) -> MeshSurface:
+        import trimesh
+
+        count = int(min(params.max_samples, max(2000, mesh.area / params.sample_spacing_m**2)))
+        points, faces = trimesh.sample.sample_surface_even(mesh, count, seed=seed)
+        if len(points) < count // 2:  # even sampling can return few points on odd meshes
+            points, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
+        normals = np.asarray(mesh.face_normals)[faces]
+        return cls(np.asarray(points), normals, NeighborIndex(np.asarray(points)))
+
+
+def antipodal_labels(
+    grasps: Grasps,
+    surface: MeshSurface,
+    hand: HandGeometry,
+    params: AntipodalParams | None = None,
+) -> np.ndarray:
+    """(N,) bool: True where the candidate's fingers would close on an antipodal pair."""
+    params = params or AntipodalParams()
+    n = len(grasps)
+    labels = np.zeros(n, dtype=bool)
+    if n == 0:
+        return labels
+    region = points_in_closing_regions(grasps, surface.points, surface.index, hand)
+    if len(region.candidate) == 0:
+        return labels
+    c = region.candidate
+    y = region.local[:, 1].astype(np.float64)
+    lo = np.full(n, np.inf)
+    hi = np.full(n, -np.inf)
+    np.minimum.at(lo, c, y)
+    np.maximum.at(hi, c, y)
+    band = 2.0 * params.perturbation_m
+    rot = np.take(grasps.rotations, c, axis=0)
+    n_y = np.einsum("pi,pi->p", rot[:, :, 1], np.take(surface.normals, region.point, axis=0))
+    cos_tol = np.cos(np.radians(params.normal_tolerance_deg))
+    # Outward normals face the finger that touches them: -y on the left, +y on the right.
+    left = (y <= lo[c] + band) & (n_y <= -cos_tol)
+    right = (y >= hi[c] - band) & (n_y >= cos_tol)
+    if not left.any() or not right.any():
+        return labels
+    cell = 2.0 * params.perturbation_m
+    ij = np.floor(region.local[:, [0, 2]] / cell).astype(np.int64)
+    span = int(np.ceil(max(hand.depth, hand.height) / cell)) + 4
+
+    def keys(cand: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return (cand * span + (a + 2)) * span + (b + span // 2)
+
+    left_keys = np.unique(keys(c[left], ij[left, 0], ij[left, 1]))
+    # A right contact matches a left one in the same or a neighbouring cell (within 2 mm).
+    rc, ra, rb = c[right], ij[right, 0], ij[right, 1]
+    shifted = [keys(rc, ra + da, rb + db) for da in (-1, 0, 1) for db in (-1, 0, 1)]
+    right_keys = np.unique(np.concatenate(shifted))
+    both = np.intersect1d(left_keys, right_keys, assume_unique=True)
+    labels[np.unique(both // (span * span))] = True
+    return labels

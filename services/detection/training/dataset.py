@@ -1,0 +1,311 @@
+"""Training dataset: shards over (object, view), generated in parallel, resumable, atomic.
+
+Each shard renders one stereo view of one object, samples grasp candidates on it, labels them
+against the full mesh (antipodal.py), balances positives and negatives, and stores the images
+as uint8 in one HDF5 file (chunked, lzf-compressed): ``images`` holds the 15-channel images
+(the 12- and 3-channel ones are channel subsets of it, see images.channel_names) and
+``kappler`` the 3-channel Kappler/Herzog images. Per example: label, object, category, view,
+split. File attributes: object, category, view, seed, kind, counts, representation names.
+
+A shard that exists is finished (it was renamed into place after a complete write) and is not
+generated again; an object that cannot be used leaves a ``.skip.json`` with the reason. Views
+are split into train and test by index (every fifth view is a test view), so no view is in both.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from services.common.files import write_atomic
+from services.detection.candidates import sample_grasp_candidates
+from services.detection.hand import HandGeometry
+from services.detection.images import channel_names
+from services.detection.params import CandidateParams, ImageParams
+from services.detection.training.antipodal import AntipodalParams, MeshSurface, antipodal_labels
+from services.detection.training.objects import ObjectInfo, load_mesh
+from services.detection.training.views import NoiseModel, stereo_view_cloud
+
+log = logging.getLogger("graspd.dataset")
+TEST_VIEW_EVERY = 5
+
+
+@dataclass(frozen=True)
+class ShardSpec:
+    object: ObjectInfo
+    view: int
+    seed: int
+    kind: str  # "real" (noisy views) or "cad" (ideal views)
+    samples_per_view: int = 60
+    # Keep at most this many examples per view (half positive), so that easy objects with
+    # hundreds of positives per view do not dominate the dataset.
+    max_examples: int = 100
+
+    @property
+    def split(self) -> str:
+        return "test" if self.view % TEST_VIEW_EVERY == TEST_VIEW_EVERY - 1 else "train"
+
+    @property
+    def filename(self) -> str:
+        return f"{self.object.name}__v{self.view:04d}.h5"
+
+    def rng_seed(self) -> list[int]:
+        digest = hashlib.sha256(self.object.name.encode()).digest()
+        return [self.seed, int.from_bytes(digest[:4], "little"), self.view]
+
+
+def skip_reason(mesh, hand: HandGeometry) -> str | None:
+    if len(mesh.faces) < 4 or mesh.area <= 1e-8:
+        return "degenerate mesh (no area)"
+    extents = np.sort(mesh.bounding_box_oriented.primitive.extents)
+    if extents[0] < 1e-4:
+        return "degenerate mesh (flat)"
+    if extents[0] >= hand.max_width:
+        return f"too large for the gripper: smallest side {extents[0] * 100:.1f} cm"
+    return None
+
+
+_MESHES: dict[str, tuple[object, MeshSurface | None, str | None]] = {}
+
+
+def _mesh_for(obj: ObjectInfo, hand: HandGeometry):
+    if obj.name not in _MESHES:
+        try:
+            mesh = load_mesh(obj)
+            reason = skip_reason(mesh, hand)
+        except Exception as exc:
+            mesh, reason = None, f"unreadable mesh: {exc}"
+        surface = MeshSurface.from_trimesh(mesh, _ANTIPODAL) if reason is None else None
+        _MESHES.clear()  # one object at a time per worker keeps memory flat
+        _MESHES[obj.name] = (mesh, surface, reason)
+    return _MESHES[obj.name]
+
+
+_ANTIPODAL = AntipodalParams()
+
+
+def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
+    """Make one shard (or find it done). Returns its summary."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / spec.filename
+    skip_path = out / f"{spec.object.name}.skip.json"
+    if path.exists():
+        with h5py.File(path, "r") as f:
+            return {"shard": spec.filename, "status": "done", **json.loads(f.attrs["summary"])}
+    if skip_path.exists():
+        return {"shard": spec.filename, "status": "skipped", **json.loads(skip_path.read_text())}
+    hand = HandGeometry()
+    t0 = time.perf_counter()
+    mesh, surface, reason = _mesh_for(spec.object, hand)
+    if reason is not None:
+        doc = {"object": spec.object.name, "reason": reason}
+        write_atomic(skip_path, json.dumps(doc))
+        log.warning("skipping %s: %s", spec.object.name, reason)
+        return {"shard": spec.filename, "status": "skipped", **doc}
+    rng = np.random.default_rng(spec.rng_seed())
+    noise = NoiseModel() if spec.kind == "real" else None
+    cloud = stereo_view_cloud(mesh, rng, noise)
+    params = CandidateParams(
+        num_samples=spec.samples_per_view, seed=int(rng.integers(2**31)), workers=1
+    )
+    cs = sample_grasp_candidates(cloud, hand, params)
+    labels = antipodal_labels(cs.grasps, surface, hand, _ANTIPODAL)
+    pos, neg = np.flatnonzero(labels), np.flatnonzero(~labels)
+    keep_n = min(len(pos), len(neg), spec.max_examples // 2)
+    keep = np.sort(
+        np.concatenate(
+            [rng.choice(pos, keep_n, replace=False), rng.choice(neg, keep_n, replace=False)]
+        )
+    )
+    sub = cs.grasps[keep] if len(keep) else cs.grasps[:0]
+    closing = _subset_closing(cs.closing, keep)
+    from services.detection.images import grasp_images
+
+    images = grasp_images(
+        sub, closing, cs.prepared.normals, cs.prepared.visibility, hand, ImageParams("15")
+    )
+    kappler = grasp_images(
+        sub, closing, cs.prepared.normals, cs.prepared.visibility, hand, ImageParams("kappler")
+    )
+    summary = {
+        "object": spec.object.name,
+        "category": spec.object.category,
+        "view": spec.view,
+        "split": spec.split,
+        "kind": spec.kind,
+        "seed": spec.seed,
+        "candidates": len(cs.grasps),
+        "positives": len(pos),
+        "examples": len(keep),
+        "seconds": round(time.perf_counter() - t0, 3),
+    }
+    _write_shard(path, images, kappler, labels[keep], sub, spec, summary)
+    return {"shard": spec.filename, "status": "made", **summary}
+
+
+def _subset_closing(closing, keep: np.ndarray):
+    from services.detection.hand_search import ClosingRegionPoints
+
+    new_id = np.full(int(closing.candidate.max(initial=-1)) + 1, -1, dtype=np.int64)
+    new_id[keep] = np.arange(len(keep))
+    m = new_id[closing.candidate] >= 0 if len(new_id) else np.zeros(0, bool)
+    return ClosingRegionPoints(new_id[closing.candidate[m]], closing.point[m], closing.local[m])
+
+
+def _write_shard(path: Path, images, kappler, labels, grasps, spec: ShardSpec, summary) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    n = len(labels)
+    with h5py.File(tmp, "w") as f:
+        chunk = (max(1, min(64, n)), *images.shape[1:])
+        f.create_dataset("images", data=images, chunks=chunk if n else None, compression="lzf")
+        f.create_dataset(
+            "kappler",
+            data=kappler,
+            chunks=(chunk[0], *kappler.shape[1:]) if n else None,
+            compression="lzf",
+        )
+        f.create_dataset("labels", data=labels.astype(np.uint8))
+        f.create_dataset("positions", data=grasps.positions.astype(np.float32))
+        f.create_dataset("rotations", data=grasps.rotations.astype(np.float32))
+        f.create_dataset("widths", data=grasps.widths.astype(np.float32))
+        f.attrs["summary"] = json.dumps(summary)
+        f.attrs["images_channels"] = json.dumps(channel_names("15"))
+        f.attrs["kappler_channels"] = json.dumps(channel_names("kappler"))
+        f.attrs["spec"] = json.dumps({**asdict(spec), "object": asdict(spec.object)})
+    os.replace(tmp, path)
+
+
+def shard_specs(
+    objects: list[ObjectInfo],
+    views: int,
+    seed: int,
+    kind: str,
+    samples_per_view: int = 60,
+    max_examples: int = 100,
+) -> list[ShardSpec]:
+    return [
+        ShardSpec(o, v, seed, kind, samples_per_view, max_examples)
+        for o in objects
+        for v in range(views)
+    ]
+
+
+def run_generation(
+    specs: list[ShardSpec],
+    out_dir: str | Path,
+    workers: int = 0,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> dict:
+    """Generate every shard (process pool by default, Dask when a scheduler address is given)
+    and write manifest.json. Returns the manifest."""
+    from tqdm import tqdm
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results: list[dict] = []
+    bar = tqdm(total=len(specs), desc="shards", unit="shard", disable=not progress)
+    for res in _map_shards(specs, str(out), workers, scheduler):
+        results.append(res)
+        bar.update(1)
+        bar.set_postfix(examples=sum(r.get("examples", 0) for r in results))
+    bar.close()
+    manifest = summarize(results)
+    write_atomic(out / "manifest.json", json.dumps(manifest, indent=1))
+    return manifest
+
+
+def _map_shards(specs, out: str, workers: int, scheduler: str | None) -> Iterator[dict]:
+    if scheduler:
+        from distributed import Client, as_completed
+
+        with Client(scheduler) as client:
+            futures = client.map(generate_shard, specs, out_dir=out, pure=False)
+            for fut in as_completed(futures):
+                yield fut.result()
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+
+    from services.detection.parallel import resolve_workers
+
+    n = resolve_workers(workers)
+    if n == 1:
+        for s in specs:
+            yield generate_shard(s, out)
+        return
+    # One object's shards go to the same worker in a row, so each mesh loads once per worker.
+    with ProcessPoolExecutor(n, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(generate_shard, s, out) for s in specs]
+        for fut in as_completed(futures):
+            yield fut.result()
+
+
+def summarize(results: list[dict]) -> dict:
+    made = [r for r in results if r["status"] in ("made", "done")]
+    skipped = {r["object"]: r["reason"] for r in results if r["status"] == "skipped"}
+    by_split: dict[str, int] = {}
+    for r in made:
+        by_split[r["split"]] = by_split.get(r["split"], 0) + r["examples"]
+    return {
+        "shards": len(made),
+        "skipped_objects": skipped,
+        "skipped_count": len(skipped),
+        "examples": sum(r["examples"] for r in made),
+        "examples_by_split": by_split,
+        "candidates": sum(r["candidates"] for r in made),
+        "positives_before_balancing": sum(r["positives"] for r in made),
+    }
+
+
+@dataclass
+class LoadedData:
+    images: np.ndarray  # (N, C, 60, 60) uint8
+    labels: np.ndarray  # (N,) int64
+    objects: np.ndarray  # (N,) object names
+    categories: np.ndarray
+    views: np.ndarray
+
+
+def channel_selection(channels: str) -> tuple[str, list[int] | None]:
+    """Which stored array and channels a representation reads."""
+    if channels == "kappler":
+        return "kappler", None
+    names = channel_names("15")
+    wanted = channel_names(channels)
+    return "images", [names.index(n) for n in wanted]
+
+
+def load_split(
+    data_dir: str | Path, split: str | None, channels: str = "15", objects: set[str] | None = None
+) -> LoadedData:
+    """All examples of one split ("train", "test" or None for both) in memory."""
+    key, sel = channel_selection(channels)
+    parts: dict[str, list] = {k: [] for k in ("images", "labels", "objects", "categories", "views")}
+    for path in sorted(Path(data_dir).glob("*.h5")):
+        with h5py.File(path, "r") as f:
+            s = json.loads(f.attrs["summary"])
+            if (split and s["split"] != split) or (objects and s["object"] not in objects):
+                continue
+            n = len(f["labels"])
+            if n == 0:
+                continue
+            imgs = f[key][...]
+            parts["images"].append(imgs if sel is None else imgs[:, sel])
+            parts["labels"].append(f["labels"][...].astype(np.int64))
+            parts["objects"].append(np.full(n, s["object"], dtype=object))
+            parts["categories"].append(np.full(n, s["category"], dtype=object))
+            parts["views"].append(np.full(n, s["view"]))
+    if not parts["labels"]:
+        raise FileNotFoundError(f"no examples for split {split!r} in {data_dir}")
+    return LoadedData(*(np.concatenate(parts[k]) for k in parts))

@@ -1,0 +1,189 @@
+"""Training LeNet on a dataset folder: SGD as in Caffe's LeNet solver, checkpoints, resume.
+
+Solver (Caffe examples/mnist/lenet_solver.prototxt, learning rate from the paper): batch 64,
+base_lr 0.00025, momentum 0.9, weight_decay 0.0005, lr_policy "inv" with gamma 0.0001 and
+power 0.75 (lr = base_lr * (1 + gamma * iter) ^ -power).
+
+A checkpoint (model, optimizer, iteration, sampler state, learning curve) is written atomically
+next to the output every ``checkpoint_every`` iterations; a run started again with the same
+output resumes from it. The learning curve records test accuracy every ``eval_every``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from services.detection.lenet import LeNet
+from services.detection.parallel import available_cpus
+from services.detection.training.dataset import LoadedData
+from services.detection.training.metrics import summary
+
+
+@dataclass(frozen=True)
+class SolverParams:
+    iterations: int = 10000
+    batch_size: int = 64
+    base_lr: float = 0.00025
+    momentum: float = 0.9
+    weight_decay: float = 0.0005
+    gamma: float = 0.0001
+    power: float = 0.75
+    seed: int = 0
+    checkpoint_every: int = 500
+    eval_every: int = 500
+    eval_examples: int = 4000
+
+
+@dataclass
+class TrainState:
+    iteration: int = 0
+    curve: list[dict] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def _save_atomic(obj: dict, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def scores_of(net: LeNet, images: np.ndarray, batch: int = 256) -> np.ndarray:
+    net.eval()
+    out = np.empty(len(images))
+    with torch.inference_mode():
+        for lo in range(0, len(images), batch):
+            x = torch.from_numpy(np.ascontiguousarray(images[lo : lo + batch]))
+            out[lo : lo + len(x)] = torch.softmax(net(x), dim=1)[:, 1].numpy()
+    net.train()
+    return out
+
+
+def train(
+    data: LoadedData,
+    out: str | Path,
+    representation: str,
+    solver: SolverParams | None = None,
+    test: LoadedData | None = None,
+    init_weights: str | Path | None = None,
+    progress: bool = True,
+) -> dict:
+    """Train (or resume) and write the weights file ``out``. Returns its metadata."""
+    from tqdm import tqdm
+
+    solver = solver or SolverParams()
+    torch.set_num_threads(available_cpus())
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ckpt_path = out.with_name(out.name + ".ckpt")
+    torch.manual_seed(solver.seed)
+    net = LeNet(data.images.shape[1], data.images.shape[2])
+    if init_weights:
+        doc = torch.load(init_weights, map_location="cpu", weights_only=False)
+        net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
+    opt = torch.optim.SGD(
+        net.parameters(),
+        lr=solver.base_lr,
+        momentum=solver.momentum,
+        weight_decay=solver.weight_decay,
+    )
+    state = TrainState()
+    rng = np.random.default_rng(solver.seed)
+    order, pos = rng.permutation(len(data.labels)), 0
+    if ckpt_path.exists():
+        ck = torch.load(ckpt_path, map_location="cpu", weights_only=False)
+        net.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        state = TrainState(**ck["state"])
+        rng.bit_generator.state = ck["rng"]
+        order, pos = ck["order"], ck["pos"]
+    eval_idx = None
+    if test is not None:
+        pick = np.random.default_rng(solver.seed + 1)
+        eval_idx = np.sort(
+            pick.choice(
+                len(test.labels), min(solver.eval_examples, len(test.labels)), replace=False
+            )
+        )
+    loss_fn = nn.CrossEntropyLoss()
+    labels = torch.from_numpy(data.labels)
+    bar = tqdm(
+        total=solver.iterations,
+        initial=state.iteration,
+        desc="train",
+        unit="it",
+        disable=not progress,
+    )
+    t_start = time.perf_counter() - state.seconds
+    running = []
+    net.train()
+    while state.iteration < solver.iterations:
+        if pos + solver.batch_size > len(order):
+            order, pos = rng.permutation(len(data.labels)), 0
+        idx = np.sort(order[pos : pos + solver.batch_size])
+        pos += solver.batch_size
+        x = torch.from_numpy(data.images[idx])
+        lr = solver.base_lr * (1 + solver.gamma * state.iteration) ** -solver.power
+        for g in opt.param_groups:
+            g["lr"] = lr
+        loss = loss_fn(net(x), labels[idx])
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        state.iteration += 1
+        running.append(float(loss.detach()))
+        bar.update(1)
+        if state.iteration % solver.eval_every == 0 or state.iteration == solver.iterations:
+            point = {"iteration": state.iteration, "train_loss": float(np.mean(running))}
+            running = []
+            if eval_idx is not None:
+                s = scores_of(net, test.images[eval_idx])
+                m = summary(s, test.labels[eval_idx])
+                point.update(test_accuracy=m["accuracy"], test_rahp_99=m["rahp_99"])
+            state.curve.append(point)
+            bar.set_postfix({k: round(v, 3) for k, v in point.items() if k != "iteration"})
+        if state.iteration % solver.checkpoint_every == 0 or state.iteration == solver.iterations:
+            state.seconds = time.perf_counter() - t_start
+            _save_atomic(
+                {
+                    "model": net.state_dict(),
+                    "optimizer": opt.state_dict(),
+                    "state": asdict(state),
+                    "rng": rng.bit_generator.state,
+                    "order": order,
+                    "pos": pos,
+                },
+                ckpt_path,
+            )
+    bar.close()
+    state.seconds = time.perf_counter() - t_start
+    meta = {
+        "representation": representation,
+        "channels": int(data.images.shape[1]),
+        "iterations": state.iteration,
+        "solver": asdict(solver),
+        "train_examples": len(data.labels),
+        "curve": state.curve,
+        "train_seconds": round(state.seconds, 1),
+        "init_weights": str(init_weights) if init_weights else None,
+    }
+    half = {k: v.half() for k, v in net.state_dict().items()}  # 7 MB instead of 14
+    _save_atomic(
+        {
+            "state_dict": half,
+            "channels": meta["channels"],
+            "size": net.size,
+            "representation": representation,
+            "meta": meta,
+        },
+        out,
+    )
+    out.with_name(out.name + ".json").write_text(json.dumps(meta, indent=1))
+    return meta

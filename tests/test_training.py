@@ -1,0 +1,132 @@
+"""A tiny end-to-end pass of the training pipeline: generate, resume, train, resume, evaluate."""
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from services.detection.hand import HandGeometry
+from services.detection.training.dataset import (
+    load_split,
+    run_generation,
+    shard_specs,
+    skip_reason,
+)
+from services.detection.training.objects import (
+    CATEGORIES,
+    TEST_OBJECTS,
+    ObjectInfo,
+    resolve_object_set,
+    train_objects,
+)
+from services.detection.training.train import SolverParams, train
+
+TINY = dict(samples_per_view=25, max_examples=40)
+
+
+def test_the_27_test_objects_are_graspable_light_and_never_trained_on():
+    assert len(TEST_OBJECTS) == 27
+    assert {o.category for o in TEST_OBJECTS.values()} == set(CATEGORIES)
+    assert all(o.mass_kg is not None and o.mass_kg <= 0.5 for o in TEST_OBJECTS.values())
+    assert not {o.name for o in train_objects()} & set(TEST_OBJECTS)
+    from services.detection.training.objects import load_mesh
+
+    for obj in list(TEST_OBJECTS.values())[::4]:
+        ext = np.sort(load_mesh(obj).bounding_box_oriented.primitive.extents)
+        assert ((ext >= 0.03) & (ext <= 0.07)).any(), obj.name
+
+
+def test_unknown_object_names_are_rejected():
+    from services.common.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError, match="objects: unknown object"):
+        resolve_object_set("005_tomato_soup_can,not_an_object")
+
+
+def test_degenerate_and_oversized_meshes_have_reasons():
+    hand = HandGeometry()
+    flat = trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], [[0, 1, 2]])
+    assert "degenerate" in skip_reason(flat, hand)
+    big = trimesh.creation.box(extents=[0.2, 0.2, 0.2])
+    assert "too large" in skip_reason(big, hand)
+    assert skip_reason(trimesh.creation.box(extents=[0.05, 0.06, 0.1]), hand) is None
+
+
+@pytest.fixture(scope="module")
+def tiny_dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ds")
+    objs = resolve_object_set("065-e_cups,proc_box_000,002_master_chef_can")
+    objs.append(ObjectInfo("urdf_9999", "other", source="random_urdfs"))  # no such file
+    specs = shard_specs(objs, 5, 7, "real", **TINY)
+    manifest = run_generation(specs, out, workers=2, progress=False)
+    return out, specs, manifest
+
+
+def test_generation_counts_skips_and_splits_by_view(tiny_dataset):
+    out, _, manifest = tiny_dataset
+    assert manifest["shards"] == 10
+    assert set(manifest["skipped_objects"]) == {"002_master_chef_can", "urdf_9999"}
+    assert "too large" in manifest["skipped_objects"]["002_master_chef_can"]
+    assert "unreadable" in manifest["skipped_objects"]["urdf_9999"]
+    assert manifest["examples_by_split"]["test"] > 0 and manifest["examples_by_split"]["train"]
+    train_views = set(load_split(out, "train").views)
+    test_views = set(load_split(out, "test").views)
+    assert not train_views & test_views
+    data = load_split(out, None)
+    assert data.images.dtype == np.uint8 and data.images.shape[1:] == (15, 60, 60)
+    assert data.labels.mean() == pytest.approx(0.5)  # balanced per view
+    assert load_split(out, None, "kappler").images.shape[1] == 3
+    assert load_split(out, None, "3").images.shape[1] == 3
+    assert json.loads((out / "manifest.json").read_text()) == manifest
+
+
+def test_generation_resumes_without_redoing_finished_shards(tiny_dataset):
+    out, specs, _ = tiny_dataset
+    shards = sorted(out.glob("*.h5"))
+    mtimes = {p: p.stat().st_mtime_ns for p in shards}
+    shards[0].unlink()
+    from services.detection.training.dataset import _map_shards
+
+    statuses = {r["shard"]: r["status"] for r in _map_shards(specs, str(out), 1, None)}
+    assert statuses[shards[0].name] == "made"
+    assert sum(s == "done" for s in statuses.values()) == len(shards) - 1
+    for p in shards[1:]:
+        assert p.stat().st_mtime_ns == mtimes[p]
+
+
+def test_generation_on_a_dask_cluster_bound_to_loopback(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    specs = shard_specs(resolve_object_set("proc_cylinder_001"), 1, 3, "cad", **TINY)
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        manifest = run_generation(
+            specs, tmp_path, scheduler=cluster.scheduler_address, progress=False
+        )
+    assert manifest["shards"] == 1 and manifest["examples"] > 0
+
+
+def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path, capsys):
+    out, _, _ = tiny_dataset
+    data, test = load_split(out, "train"), load_split(out, "test")
+    weights = tmp_path / "tiny.pt"
+    solver = SolverParams(iterations=6, batch_size=16, checkpoint_every=3, eval_every=3)
+    first = train(data, weights, "15", solver, test, progress=False)
+    assert first["iterations"] == 6 and len(first["curve"]) == 2
+    more = SolverParams(iterations=9, batch_size=16, checkpoint_every=3, eval_every=3)
+    resumed = train(data, weights, "15", more, test, progress=False)
+    assert [p["iteration"] for p in resumed["curve"]] == [3, 6, 9]  # continued, not restarted
+    from graspd.cli import main
+
+    assert main(["evaluate", "--weights", str(weights), "--data", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["examples"] == len(test.labels)
+    assert 0.0 <= doc["accuracy"] <= 1.0 and 0.0 <= doc["rahp_99"] <= 1.0
+    assert doc["pr_points"] and {"precision", "recall", "threshold"} <= set(doc["pr_points"][0])
