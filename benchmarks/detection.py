@@ -5,7 +5,8 @@
 
 Prints one JSON object: cloud sizes, candidate count and the median seconds per stage over
 --repeat runs (after one warm-up run that loads libraries and builds caches). ``classify`` is
-null until a trained model exists.
+the LeNet's time on the candidates' images with the shipped weights for --channels (or
+--weights); null with --no-classify or when no weights exist for that representation.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=0, help="threads (0: one per CPU)")
     p.add_argument("--repeat", type=int, default=3, help="timed runs (median reported)")
+    p.add_argument("--weights", help="classifier weights (default: the shipped ones, if any)")
+    p.add_argument("--no-classify", action="store_true", help="stop after the images")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return p.parse_args(argv)
 
@@ -56,8 +59,16 @@ def main(argv: list[str] | None = None) -> int:
     cloud = ViewCloud.create(points, viewpoints=viewpoints)
     params = CandidateParams(num_samples=args.num_samples, seed=args.seed, workers=args.workers)
     image_params = ImageParams(representation=args.channels)
-    run_detection(cloud, params, image_params)  # warm-up
-    runs = [run_detection(cloud, params, image_params) for _ in range(max(1, args.repeat))]
+    classifier = None
+    if not args.no_classify:
+        from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier
+
+        default = DEFAULT_WEIGHTS.get(args.channels)
+        if args.weights or (default is not None and default.is_file()):
+            classifier = GraspClassifier.load(args.weights, args.channels)
+    run_detection(cloud, params, image_params, classifier=classifier)  # warm-up
+    runs = [run_detection(cloud, params, image_params, classifier=classifier)
+            for _ in range(max(1, args.repeat))]
     seconds: dict[str, float | None] = {}
     for stage in (*STAGES, "total"):
         values = [r.seconds[stage] for r in runs]

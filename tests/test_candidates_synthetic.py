@@ -173,3 +173,20 @@ def test_same_seed_same_candidates_and_workers_do_not_matter(box_scene):
     assert np.array_equal(cs.grasps.widths, again.grasps.widths)
     other = sample_grasp_candidates(cloud, HAND, CandidateParams(num_samples=400, seed=4))
     assert not np.array_equal(other.grasps.sample_points[:10], cs.grasps.sample_points[:10])
+
+
+def test_grasp_region_forms_restrict_the_samples(box_scene):
+    from services.detection.cloud import Box, GraspRegion
+
+    _, cloud, _ = box_scene
+    params = CandidateParams(num_samples=40, seed=1)
+    top = Box.create([-0.03, -0.04, BOX[2] - 0.002], [0.03, 0.04, BOX[2] + 0.002])
+    cs = sample_grasp_candidates(cloud, HAND, params, GraspRegion(box=top))
+    assert len(cs.grasps) > 0 and top.contains(cs.grasps.sample_points).all()
+    idx = np.flatnonzero(cloud.points[:, 0] > BOX[0] / 2 - 1e-4)  # the front face's points
+    cs = sample_grasp_candidates(cloud, HAND, params, GraspRegion.from_indices(idx))
+    assert len(cs.grasps) > 0 and (cs.grasps.sample_points[:, 0] > BOX[0] / 2 - 0.002).all()
+    pts = np.array([[BOX[0] / 2, 0.0, 0.06], [0.0, BOX[1] / 2, 0.03]])
+    cs = sample_grasp_candidates(cloud, HAND, params, GraspRegion.from_sample_points(pts))
+    assert cs.num_samples == 2 and len(cs.grasps) > 0
+    assert {tuple(p) for p in cs.grasps.sample_points} <= {tuple(p) for p in pts}

@@ -134,6 +134,11 @@ def train(
         for g in opt.param_groups:
             g["lr"] = lr
         loss = loss_fn(net(x), labels[idx])
+        if not torch.isfinite(loss):
+            raise FloatingPointError(
+                f"training diverged at iteration {state.iteration}: loss {float(loss)}; the last "
+                f"good checkpoint is {ckpt_path}"
+            )
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
