@@ -11,8 +11,9 @@ completes. Results go to OUT/results.json; plots to OUT/*.png.
    held-out views and on held-out objects.
 2. pretraining: 15 channels pretrained on ideal CAD views then finetuned on noisy views, against
    the same network trained from scratch (learning curves on held-out views).
-3. prior knowledge (cylinders): per target object, trained on its own views (instance), on the
-   other cylinders (category) or on all other objects (none); tested on its held-out views.
+3. prior knowledge (cylinders): per target object, the 15-channel network finetuned on the
+   object's own training views (instance), or the CAD-pretrained network trained on the other
+   cylinders (category) or on all other objects (none); tested on its held-out views.
 """
 
 from __future__ import annotations
@@ -215,8 +216,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--iterations", type=int, default=4000)
     p.add_argument("--pretrain-iterations", type=int, default=2000)
     p.add_argument("--instance-iterations", type=int, default=500)
-    p.add_argument("--prior-iterations", type=int, default=2000,
-                   help="iterations of the category and none networks")
+    p.add_argument(
+        "--prior-iterations",
+        type=int,
+        default=2000,
+        help="iterations of the category and none networks",
+    )
     p.add_argument("--targets", default="065-e_cups,065-g_cups,022_windex_bottle")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--only", default="representations,pretraining,prior_knowledge")

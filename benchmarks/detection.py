@@ -67,8 +67,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.weights or (default is not None and default.is_file()):
             classifier = GraspClassifier.load(args.weights, args.channels)
     run_detection(cloud, params, image_params, classifier=classifier)  # warm-up
-    runs = [run_detection(cloud, params, image_params, classifier=classifier)
-            for _ in range(max(1, args.repeat))]
+    runs = [
+        run_detection(cloud, params, image_params, classifier=classifier)
+        for _ in range(max(1, args.repeat))
+    ]
     seconds: dict[str, float | None] = {}
     for stage in (*STAGES, "total"):
         values = [r.seconds[stage] for r in runs]

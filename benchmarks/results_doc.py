@@ -1,6 +1,6 @@
 """Render docs/results.md (and copy its plots) from a benchmarks.classifier results.json.
 
-    python -m benchmarks.results_doc --runs runs/ [--out docs/]
+python -m benchmarks.results_doc --runs runs/ [--out docs/]
 """
 
 from __future__ import annotations
@@ -14,8 +14,12 @@ from pathlib import Path
 from services.common.files import write_atomic
 
 PAPER = {"15": (None, 0.89), "12": (None, 0.82), "3": (None, None), "kappler": (None, 0.19)}
-NAMES = {"15": "15 channels", "12": "12 channels (no I_u)", "3": "3 channels (I_n, prior work)",
-         "kappler": "Kappler/Herzog (I_o, I_u, I_f along the approach)"}
+NAMES = {
+    "15": "15 channels",
+    "12": "12 channels (no I_u)",
+    "3": "3 channels (I_n, prior work)",
+    "kappler": "Kappler/Herzog (I_o, I_u, I_f along the approach)",
+}
 
 
 def _pct(x: float | None) -> str:
@@ -26,55 +30,93 @@ def render(results: dict, runs: Path, header: str) -> str:
     out = [header, ""]
     reps = results.get("representations", {})
     if reps:
-        out += ["## 1. Representations", "",
-                "| representation | iterations | train examples | held-out views: accuracy | "
-                "RAHP@99 | held-out objects: accuracy | RAHP@99 | paper RAHP@99 |",
-                "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+        out += [
+            "## 1. Representations",
+            "",
+            "| representation | iterations | train examples | held-out views: accuracy | "
+            "RAHP@99 | held-out objects: accuracy | RAHP@99 | paper RAHP@99 |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
         for rep, r in reps.items():
             v, o = r["held_out_views"], r["held_out_objects"]
-            out.append(f"| {NAMES[rep]} | {r['iterations']} | {r['train_examples']} | "
-                       f"{_pct(v['accuracy'])} | {_pct(v['rahp_99'])} | {_pct(o['accuracy'])} | "
-                       f"{_pct(o['rahp_99'])} | {_pct(PAPER[rep][1])} |")
-        out += ["", f"Held-out views: {next(iter(reps.values()))['held_out_views']['examples']} "
-                f"examples; held-out objects (the 27 test objects): "
-                f"{next(iter(reps.values()))['held_out_objects']['examples']} examples.", "",
-                "![representations](results/representations.png)", ""]
+            out.append(
+                f"| {NAMES[rep]} | {r['iterations']} | {r['train_examples']} | "
+                f"{_pct(v['accuracy'])} | {_pct(v['rahp_99'])} | {_pct(o['accuracy'])} | "
+                f"{_pct(o['rahp_99'])} | {_pct(PAPER[rep][1])} |"
+            )
+        out += [
+            "",
+            f"Held-out views: {next(iter(reps.values()))['held_out_views']['examples']} "
+            f"examples; held-out objects (the 27 test objects): "
+            f"{next(iter(reps.values()))['held_out_objects']['examples']} examples.",
+            "",
+            "![representations](results/representations.png)",
+            "",
+        ]
     pre = results.get("pretraining")
     if pre:
         scratch = [p for p in (pre.get("scratch_curve") or []) if "test_accuracy" in p]
         fine = [p for p in pre["finetuned"]["curve"] if "test_accuracy" in p]
-        out += ["## 2. Pretraining on CAD views", "",
-                f"15 channels pretrained for {pre['pretrain_iterations']} iterations on "
-                f"{pre['cad_examples']} examples from ideal views of the CAD set, then trained on "
-                "the noisy YCB views; against the same network from random weights.", "",
-                f"CAD-only network on held-out noisy views: accuracy "
-                f"{_pct(pre['cad_only']['accuracy'])}, RAHP@99 {_pct(pre['cad_only']['rahp_99'])}.",
-                "", "| iteration | from scratch: accuracy | pretrained: accuracy |",
-                "| --- | --- | --- |"]
+        out += [
+            "## 2. Pretraining on CAD views",
+            "",
+            f"15 channels pretrained for {pre['pretrain_iterations']} iterations on "
+            f"{pre['cad_examples']} examples from ideal views of the CAD set, then trained on "
+            "the noisy YCB views; against the same network from random weights.",
+            "",
+            f"CAD-only network on held-out noisy views: accuracy "
+            f"{_pct(pre['cad_only']['accuracy'])}, RAHP@99 {_pct(pre['cad_only']['rahp_99'])}.",
+            "",
+            "| iteration | from scratch: accuracy | pretrained: accuracy |",
+            "| --- | --- | --- |",
+        ]
         by_it = {p["iteration"]: p["test_accuracy"] for p in scratch}
         for p in fine:
-            out.append(f"| {p['iteration']} | {_pct(by_it.get(p['iteration']))} | "
-                       f"{_pct(p['test_accuracy'])} |")
+            out.append(
+                f"| {p['iteration']} | {_pct(by_it.get(p['iteration']))} | "
+                f"{_pct(p['test_accuracy'])} |"
+            )
         v = pre["finetuned"]["held_out_views"]
-        out += ["", f"Finetuned network on all held-out views: accuracy {_pct(v['accuracy'])}, "
-                f"RAHP@99 {_pct(v['rahp_99'])}.", "",
-                "![pretraining](results/pretraining.png)", ""]
+        out += [
+            "",
+            f"Finetuned network on all held-out views: accuracy {_pct(v['accuracy'])}, "
+            f"RAHP@99 {_pct(v['rahp_99'])}.",
+            "",
+            "![pretraining](results/pretraining.png)",
+            "",
+        ]
     prior = results.get("prior_knowledge")
     if prior and prior.get("targets"):
-        out += ["## 3. Prior knowledge about the object (cylinders)", "",
-                "| target | instance: accuracy | RAHP@99 | category: accuracy | RAHP@99 | "
-                "none: accuracy | RAHP@99 |", "| --- | --- | --- | --- | --- | --- | --- |"]
+        out += [
+            "## 3. Prior knowledge about the object (cylinders)",
+            "",
+            "| target | instance: accuracy | RAHP@99 | category: accuracy | RAHP@99 | "
+            "none: accuracy | RAHP@99 |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
         for obj, r in prior["targets"].items():
-            cells = " | ".join(f"{_pct(r[k]['accuracy'])} | {_pct(r[k]['rahp_99'])}"
-                               for k in ("instance", "category", "none") if k in r)
+            cells = " | ".join(
+                f"{_pct(r[k]['accuracy'])} | {_pct(r[k]['rahp_99'])}"
+                for k in ("instance", "category", "none")
+                if k in r
+            )
             out.append(f"| {obj} | {cells} |")
         if prior.get("mean"):
             m = prior["mean"]
-            out.append("| mean | " + " | ".join(
-                f"{_pct(m[k]['accuracy'])} | {_pct(m[k]['rahp_99'])}"
-                for k in ("instance", "category", "none")) + " |")
-        out += ["", "Paper (16 BigBird cylinders): instance 97% / 83%, category 93.5% / 35%, "
-                "none 92% / 27% (accuracy / RAHP@99).", ""]
+            out.append(
+                "| mean | "
+                + " | ".join(
+                    f"{_pct(m[k]['accuracy'])} | {_pct(m[k]['rahp_99'])}"
+                    for k in ("instance", "category", "none")
+                )
+                + " |"
+            )
+        out += [
+            "",
+            "Paper (16 BigBird cylinders): instance 97% / 83%, category 93.5% / 35%, "
+            "none 92% / 27% (accuracy / RAHP@99).",
+            "",
+        ]
     return "\n".join(out)
 
 

@@ -37,12 +37,18 @@ def card(results: dict, reps: list[str], manifests: dict[str, dict]) -> str:
     ]
     m = manifests.get("train")
     if m:
-        lines += [f"Training dataset: {m['shards']} views, {m['examples']} examples "
-                  f"({m['examples_by_split']}); objects skipped: {m['skipped_objects']}.", ""]
-    lines += ["## Models", "",
-              "| file | channels | iterations | train examples | held-out views: accuracy | "
-              "RAHP@99 | held-out objects: accuracy | RAHP@99 | sha256 |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        lines += [
+            f"Training dataset: {m['shards']} views, {m['examples']} examples "
+            f"({m['examples_by_split']}); objects skipped: {m['skipped_objects']}.",
+            "",
+        ]
+    lines += [
+        "## Models",
+        "",
+        "| file | channels | iterations | train examples | held-out views: accuracy | "
+        "RAHP@99 | held-out objects: accuracy | RAHP@99 | sha256 |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for rep in reps:
         r = results["representations"][rep]
         v, o = r["held_out_views"], r["held_out_objects"]
@@ -52,8 +58,12 @@ def card(results: dict, reps: list[str], manifests: dict[str, dict]) -> str:
             f"{v['accuracy']:.3f} | {v['rahp_99']:.3f} | {o['accuracy']:.3f} | "
             f"{o['rahp_99']:.3f} | `{sha256(dst)}` |"
         )
-    lines += ["", "Solver: SGD, batch 64, base_lr 0.00025, momentum 0.9, weight decay 0.0005,",
-              "Caffe's inv policy (gamma 0.0001, power 0.75). Reproduce: docs/results.md.", ""]
+    lines += [
+        "",
+        "Solver: SGD, batch 64, base_lr 0.00025, momentum 0.9, weight decay 0.0005,",
+        "Caffe's inv policy (gamma 0.0001, power 0.75). Reproduce: docs/results.md.",
+        "",
+    ]
     return "\n".join(lines)
 
 

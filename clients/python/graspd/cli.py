@@ -270,6 +270,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", required=True, help="weights file (.pt); checkpoint beside it")
     tr.add_argument("--iterations", type=int, default=10000)
     tr.add_argument("--init", help="weights to start from (pretraining)")
+    tr.add_argument(
+        "--base-lr",
+        type=float,
+        default=0.00025,
+        help="SGD base learning rate (default: the paper's 0.00025)",
+    )
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--eval-every", type=int, default=500)
     tr.add_argument("--checkpoint-every", type=int, default=500)

@@ -244,7 +244,7 @@ def _map_shards(specs, out: str, workers: int, scheduler: str | None) -> Iterato
         for s in specs:
             yield generate_shard(s, out)
         return
-    # One object's shards go to the same worker in a row, so each mesh loads once per worker.
+    # Shards are submitted object by object, so a worker mostly finds its last mesh cached.
     with ProcessPoolExecutor(n, mp_context=get_context("spawn")) as pool:
         futures = [pool.submit(generate_shard, s, out) for s in specs]
         for fut in as_completed(futures):
