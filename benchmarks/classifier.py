@@ -12,8 +12,9 @@ completes. Results go to OUT/results.json; plots to OUT/*.png.
 2. pretraining: 15 channels pretrained on ideal CAD views then finetuned on noisy views, against
    the same network trained from scratch (learning curves on held-out views).
 3. prior knowledge (cylinders): per target object, the 15-channel network finetuned on the
-   object's own training views (instance), or the CAD-pretrained network trained on the other
-   cylinders (category) or on all other objects (none); tested on its held-out views.
+   object's own training views (instance), the CAD-pretrained network trained on the other
+   cylinders (category), or a network trained from random weights on all other objects
+   (none); tested on the target's held-out views.
 """
 
 from __future__ import annotations
@@ -120,9 +121,9 @@ def prior_knowledge(args, results: dict) -> None:
             "category": (
                 (tr.categories == "cylinder") & (tr.objects != obj),
                 out / "lenet_15_cad.pt",
-                args.iterations // 2,
+                args.prior_iterations,
             ),
-            "none": (tr.objects != obj, None, args.iterations // 2),
+            "none": (tr.objects != obj, None, args.prior_iterations),
         }
         per[obj] = {}
         for name, (mask, init, iters) in runs.items():
@@ -153,6 +154,23 @@ def prior_knowledge(args, results: dict) -> None:
         else {}
     )
     results["prior_knowledge"] = {"targets": per, "mean": mean}
+    _save(args, results)
+
+
+def learning_rate(args, results: dict) -> None:
+    """Diagnostic, not in the paper: the 3-channel network at Caffe's LeNet default learning
+    rate (0.01) against the paper's 0.00025, same data and iterations."""
+    rep = "3"
+    tr = load_split(args.train_data, "train", rep)
+    te = load_split(args.train_data, "test", rep)
+    objs = load_split(args.test_objects, None, rep)
+    w = Path(args.out) / "lr0.01" / "lenet_3.pt"
+    solver = SolverParams(iterations=args.iterations, seed=args.seed, base_lr=0.01)
+    meta = _train_once(w, tr, rep, solver, te)
+    results["learning_rate"] = {
+        "base_lr": 0.01, "iterations": meta["iterations"], "curve": meta["curve"],
+        "held_out_views": _metrics(w, te), "held_out_objects": _metrics(w, objs),
+    }
     _save(args, results)
 
 

@@ -175,6 +175,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     test = load_split(args.data, "test", args.channels) if not args.no_eval else None
     solver = SolverParams(
         iterations=args.iterations,
+        base_lr=args.base_lr,
         seed=args.seed,
         eval_every=args.eval_every,
         checkpoint_every=args.checkpoint_every,
