@@ -168,8 +168,11 @@ def learning_rate(args, results: dict) -> None:
     solver = SolverParams(iterations=args.iterations, seed=args.seed, base_lr=0.01)
     meta = _train_once(w, tr, rep, solver, te)
     results["learning_rate"] = {
-        "base_lr": 0.01, "iterations": meta["iterations"], "curve": meta["curve"],
-        "held_out_views": _metrics(w, te), "held_out_objects": _metrics(w, objs),
+        "base_lr": 0.01,
+        "iterations": meta["iterations"],
+        "curve": meta["curve"],
+        "held_out_views": _metrics(w, te),
+        "held_out_objects": _metrics(w, objs),
     }
     _save(args, results)
 

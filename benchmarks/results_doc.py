@@ -121,18 +121,28 @@ def render(results: dict, runs: Path, header: str) -> str:
     if lr:
         base = reps.get("3", {})
         v, o = lr["held_out_views"], lr["held_out_objects"]
-        out += ["## 4. Diagnostic: the learning rate (not in the paper)", "",
-                f"The 3-channel network trained the same way but at Caffe's LeNet default "
-                f"learning rate {lr['base_lr']} instead of the paper's 0.00025, "
-                f"{lr['iterations']} iterations:", "",
-                "| learning rate | held-out views: accuracy | RAHP@99 | held-out objects: "
-                "accuracy | RAHP@99 |", "| --- | --- | --- | --- | --- |"]
+        out += [
+            "## 4. Diagnostic: the learning rate (not in the paper)",
+            "",
+            f"The 3-channel network trained the same way but at Caffe's LeNet default "
+            f"learning rate {lr['base_lr']} instead of the paper's 0.00025, "
+            f"{lr['iterations']} iterations:",
+            "",
+            "| learning rate | held-out views: accuracy | RAHP@99 | held-out objects: "
+            "accuracy | RAHP@99 |",
+            "| --- | --- | --- | --- | --- |",
+        ]
         if base:
             bv, bo = base["held_out_views"], base["held_out_objects"]
-            out.append(f"| 0.00025 | {_pct(bv['accuracy'])} | {_pct(bv['rahp_99'])} | "
-                       f"{_pct(bo['accuracy'])} | {_pct(bo['rahp_99'])} |")
-        out += [f"| {lr['base_lr']} | {_pct(v['accuracy'])} | {_pct(v['rahp_99'])} | "
-                f"{_pct(o['accuracy'])} | {_pct(o['rahp_99'])} |", ""]
+            out.append(
+                f"| 0.00025 | {_pct(bv['accuracy'])} | {_pct(bv['rahp_99'])} | "
+                f"{_pct(bo['accuracy'])} | {_pct(bo['rahp_99'])} |"
+            )
+        out += [
+            f"| {lr['base_lr']} | {_pct(v['accuracy'])} | {_pct(v['rahp_99'])} | "
+            f"{_pct(o['accuracy'])} | {_pct(o['rahp_99'])} |",
+            "",
+        ]
     return "\n".join(out)
 
 

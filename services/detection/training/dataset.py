@@ -29,7 +29,7 @@ import numpy as np
 from services.common.files import write_atomic
 from services.detection.candidates import sample_grasp_candidates
 from services.detection.hand import HandGeometry
-from services.detection.images import channel_names
+from services.detection.images import channel_names, grasp_images
 from services.detection.params import CandidateParams, ImageParams
 from services.detection.training.antipodal import AntipodalParams, MeshSurface, antipodal_labels
 from services.detection.training.objects import ObjectInfo, load_mesh
@@ -82,7 +82,7 @@ def _mesh_for(obj: ObjectInfo, hand: HandGeometry):
         try:
             mesh = load_mesh(obj)
             reason = skip_reason(mesh, hand)
-        except Exception as exc:
+        except Exception as exc:  # whatever makes a mesh unusable skips it, with the reason
             mesh, reason = None, f"unreadable mesh: {exc}"
         surface = MeshSurface.from_trimesh(mesh, _ANTIPODAL) if reason is None else None
         _MESHES.clear()  # one object at a time per worker keeps memory flat
@@ -129,8 +129,6 @@ def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
     )
     sub = cs.grasps[keep] if len(keep) else cs.grasps[:0]
     closing = _subset_closing(cs.closing, keep)
-    from services.detection.images import grasp_images
-
     images = grasp_images(
         sub, closing, cs.prepared.normals, cs.prepared.visibility, hand, ImageParams("15")
     )
