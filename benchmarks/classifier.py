@@ -255,6 +255,7 @@ def main(argv: list[str] | None = None) -> int:
         "representations": representations,
         "pretraining": pretraining,
         "prior_knowledge": prior_knowledge,
+        "learning_rate": learning_rate,
     }
     for name in args.only.split(","):
         steps[name](args, results)

@@ -111,6 +111,20 @@ def render(results: dict, runs: Path, header: str) -> str:
                 )
                 + " |"
             )
+        first = next(iter(prior["targets"].values()))
+        out += [
+            "",
+            "Per target: "
+            + "; ".join(
+                f"{k}: {first[k]['iterations']} iterations on {first[k]['train_examples']} examples"
+                for k in ("instance", "category", "none")
+                if k in first
+            )
+            + f" (for {next(iter(prior['targets']))}); tested on its "
+            f"{first['instance']['examples']} held-out-view examples. Instance finetunes the "
+            "15-channel network of section 1, category starts from the CAD-pretrained one, "
+            "none from random weights.",
+        ]
         out += [
             "",
             "Paper (16 BigBird cylinders): instance 97% / 83%, category 93.5% / 35%, "
