@@ -56,6 +56,7 @@ class GraspClassifier:
                 f"expected (N, {self.net.channels}, {self.net.size}, {self.net.size}),"
                 f" got {images.shape}",
             )
+        self.net.eval()
         out = np.empty(len(images), dtype=np.float64)
         for lo in range(0, len(images), self.batch_size):
             batch = torch.from_numpy(np.ascontiguousarray(images[lo : lo + self.batch_size]))

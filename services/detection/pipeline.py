@@ -40,7 +40,9 @@ def run_detection(
 
     The images follow the classifier's representation when one is given."""
     if classifier is not None:
-        image_params = ImageParams(representation=classifier.representation)
+        image_params = replace(
+            image_params or ImageParams(), representation=classifier.representation
+        )
     t0 = time.perf_counter()
     cs = sample_grasp_candidates(cloud, hand, params, region)
     images = cs.images(image_params)

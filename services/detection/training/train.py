@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from services.detection.classifier import GraspClassifier
 from services.detection.lenet import LeNet
 from services.detection.parallel import available_cpus
 from services.detection.training.dataset import LoadedData
@@ -55,15 +56,11 @@ def _save_atomic(obj: dict, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def scores_of(net: LeNet, images: np.ndarray, batch: int = 256) -> np.ndarray:
-    net.eval()
-    out = np.empty(len(images))
-    with torch.inference_mode():
-        for lo in range(0, len(images), batch):
-            x = torch.from_numpy(np.ascontiguousarray(images[lo : lo + batch]))
-            out[lo : lo + len(x)] = torch.softmax(net(x), dim=1)[:, 1].numpy()
+def scores_of(net: LeNet, images: np.ndarray) -> np.ndarray:
+    """Grasp probabilities from the network being trained (back in training mode after)."""
+    scores = GraspClassifier(net, "").score(images)
     net.train()
-    return out
+    return scores
 
 
 def train(
