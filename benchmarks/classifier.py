@@ -260,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.only.split(","):
         steps[name](args, results)
         plots(out, results)
-    print(json.dumps({k: v for k, v in results.items()}, default=str)[:2000])
+    print(json.dumps(results, default=str)[:2000])
     return 0
 
 

@@ -171,8 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "results").mkdir(parents=True, exist_ok=True)
     for png in runs.glob("*.png"):
         shutil.copyfile(png, out / "results" / png.name)
-    slim = {k: v for k, v in results.items()}
-    write_atomic(out / "results" / "results.json", json.dumps(slim, indent=1))
+    write_atomic(out / "results" / "results.json", json.dumps(results, indent=1))
     header = Path(args.header).read_text() if Path(args.header).is_file() else "# Results"
     write_atomic(out / "results.md", render(results, runs, header))
     return 0

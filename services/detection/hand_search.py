@@ -44,11 +44,14 @@ class ClosingRegionPoints:
         m = (self.candidate >= lo) & (self.candidate < hi)
         return ClosingRegionPoints(self.candidate[m] - lo, self.point[m], self.local[m])
 
-    def reordered(self, order: np.ndarray) -> ClosingRegionPoints:
-        """Renumber candidates after the batch was permuted: new index i held old order[i]."""
-        new_id = np.empty(len(order), dtype=np.int64)
-        new_id[order] = np.arange(len(order))
-        return ClosingRegionPoints(new_id[self.candidate], self.point, self.local)
+    def take(self, indices: np.ndarray, count: int) -> ClosingRegionPoints:
+        """The points of candidates ``indices`` (out of ``count``), renumbered so that new
+        candidate i is old candidate indices[i]: a subset, a permutation, or both."""
+        new_id = np.full(count, -1, dtype=np.int64)
+        new_id[indices] = np.arange(len(indices))
+        mapped = new_id[self.candidate]
+        m = mapped >= 0
+        return ClosingRegionPoints(mapped[m], self.point[m], self.local[m])
 
     @classmethod
     def concatenate(cls, parts: list[ClosingRegionPoints], sizes: list[int]) -> ClosingRegionPoints:

@@ -54,7 +54,7 @@ def run_detection(
         cs = replace(
             cs,
             grasps=cs.grasps.with_scores(scores)[order],
-            closing=cs.closing.reordered(order),
+            closing=cs.closing.take(order, len(order)),
             orientation=cs.orientation[order],
         )
         images = images[order]

@@ -128,7 +128,7 @@ def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
         )
     )
     sub = cs.grasps[keep] if len(keep) else cs.grasps[:0]
-    closing = _subset_closing(cs.closing, keep)
+    closing = cs.closing.take(keep, len(cs.grasps))
     images = grasp_images(
         sub, closing, cs.prepared.normals, cs.prepared.visibility, hand, ImageParams("15")
     )
@@ -149,15 +149,6 @@ def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
     }
     _write_shard(path, images, kappler, labels[keep], sub, spec, summary)
     return {"shard": spec.filename, "status": "made", **summary}
-
-
-def _subset_closing(closing, keep: np.ndarray):
-    from services.detection.hand_search import ClosingRegionPoints
-
-    new_id = np.full(int(closing.candidate.max(initial=-1)) + 1, -1, dtype=np.int64)
-    new_id[keep] = np.arange(len(keep))
-    m = new_id[closing.candidate] >= 0 if len(new_id) else np.zeros(0, bool)
-    return ClosingRegionPoints(new_id[closing.candidate[m]], closing.point[m], closing.local[m])
 
 
 def _write_shard(path: Path, images, kappler, labels, grasps, spec: ShardSpec, summary) -> None:
