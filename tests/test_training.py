@@ -6,19 +6,19 @@ import numpy as np
 import pytest
 import trimesh
 
+from services.common.objects import (
+    CATEGORIES,
+    TEST_OBJECTS,
+    ObjectInfo,
+    resolve_object_set,
+    train_objects,
+)
 from services.detection.hand import HandGeometry
 from services.detection.training.dataset import (
     load_split,
     run_generation,
     shard_specs,
     skip_reason,
-)
-from services.detection.training.objects import (
-    CATEGORIES,
-    TEST_OBJECTS,
-    ObjectInfo,
-    resolve_object_set,
-    train_objects,
 )
 from services.detection.training.train import SolverParams, train
 
@@ -30,7 +30,7 @@ def test_the_27_test_objects_are_graspable_light_and_never_trained_on():
     assert {o.category for o in TEST_OBJECTS.values()} == set(CATEGORIES)
     assert all(o.mass_kg is not None and o.mass_kg <= 0.5 for o in TEST_OBJECTS.values())
     assert not {o.name for o in train_objects()} & set(TEST_OBJECTS)
-    from services.detection.training.objects import load_mesh
+    from services.common.objects import load_mesh
 
     for obj in list(TEST_OBJECTS.values())[::4]:
         ext = np.sort(load_mesh(obj).bounding_box_oriented.primitive.extents)

@@ -149,9 +149,9 @@ def cmd_candidates(args: argparse.Namespace) -> int:
 def cmd_dataset_generate(args: argparse.Namespace) -> int:
     import logging
 
+    from services.common.objects import resolve_object_set
     from services.common.validation import positive_int
     from services.detection.training.dataset import run_generation, shard_specs
-    from services.detection.training.objects import resolve_object_set
 
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     objects = resolve_object_set(args.objects)

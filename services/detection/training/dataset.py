@@ -27,12 +27,12 @@ import h5py
 import numpy as np
 
 from services.common.files import write_atomic
+from services.common.objects import ObjectInfo, load_mesh
 from services.detection.candidates import sample_grasp_candidates
 from services.detection.hand import HandGeometry
 from services.detection.images import channel_names, grasp_images
 from services.detection.params import CandidateParams, ImageParams
 from services.detection.training.antipodal import AntipodalParams, MeshSurface, antipodal_labels
-from services.detection.training.objects import ObjectInfo, load_mesh
 from services.detection.training.views import NoiseModel, stereo_view_cloud
 
 log = logging.getLogger("graspd.dataset")
