@@ -24,15 +24,37 @@ def sha256(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+PRECISIONS = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+
+
+def bf16_native() -> bool:
+    """Whether oneDNN runs bfloat16 convolutions natively on this CPU."""
+    try:
+        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return False
+
+
 @dataclass
 class GraspClassifier:
     net: LeNet
     representation: str
     meta: dict = field(default_factory=dict)
     batch_size: int = 256
+    precision: str = "float32"  # the dtype the network runs in: float32 | bfloat16
 
     @classmethod
-    def load(cls, path: str | Path | None = None, representation: str = "15") -> GraspClassifier:
+    def load(
+        cls,
+        path: str | Path | None = None,
+        representation: str = "15",
+        precision: str = "auto",
+    ) -> GraspClassifier:
+        """Weights from ``path`` (or the shipped default for ``representation``).
+
+        ``precision`` "auto" runs in bfloat16 where the CPU computes it natively (AVX512-BF16 or
+        AMX: 1.8x faster here, scores within 0.004 of float32 and the same recall at 99%
+        precision, docs/results.md) and in float32 elsewhere."""
         p = Path(path) if path else DEFAULT_WEIGHTS.get(representation)
         if p is None or not p.is_file():
             raise InvalidArgumentError(
@@ -41,11 +63,20 @@ class GraspClassifier:
                 if p
                 else f"no default weights for representation {representation!r}",
             )
-        doc = torch.load(p, map_location="cpu", weights_only=False)
+        doc = torch.load(p, map_location="cpu", weights_only=True)
         net = LeNet(doc["channels"], doc.get("size", 60))
         net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
-        net.eval()
-        return cls(net, doc["representation"], doc.get("meta", {}))
+        # channels-last lets oneDNN pick its fast convolution kernels: 2.1x on this CPU,
+        # bit-identical scores (benchmarks/classifier_speed.py).
+        net.eval().to(memory_format=torch.channels_last)
+        if precision == "auto":
+            precision = "bfloat16" if bf16_native() else "float32"
+        if precision not in PRECISIONS:
+            raise InvalidArgumentError(
+                "precision", f"must be one of {PRECISIONS}, got {precision!r}"
+            )
+        net.to(PRECISIONS[precision])
+        return cls(net, doc["representation"], doc.get("meta", {}), precision=precision)
 
     @torch.inference_mode()
     def score(self, images: np.ndarray) -> np.ndarray:
@@ -60,5 +91,7 @@ class GraspClassifier:
         out = np.empty(len(images), dtype=np.float64)
         for lo in range(0, len(images), self.batch_size):
             batch = torch.from_numpy(np.ascontiguousarray(images[lo : lo + self.batch_size]))
-            out[lo : lo + len(batch)] = torch.softmax(self.net(batch), dim=1)[:, 1].numpy()
+            x = batch.to(PRECISIONS[self.precision]).div_(255.0)
+            logits = self.net(x.contiguous(memory_format=torch.channels_last)).float()
+            out[lo : lo + len(batch)] = torch.softmax(logits, dim=1)[:, 1].numpy()
         return out

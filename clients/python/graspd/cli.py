@@ -199,7 +199,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from services.detection.training.evaluate import evaluate
 
     split = None if args.split == "all" else args.split
-    result = evaluate(args.weights, args.data, split, args.channels)
+    result = evaluate(args.weights, args.data, split, args.channels, precision=args.precision)
     if args.json:
         print(json.dumps(result))
     else:
@@ -294,6 +294,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="which shipped model without --weights",
     )
     ev.add_argument("--split", choices=("test", "train", "all"), default="test")
+    ev.add_argument(
+        "--precision",
+        choices=("auto", "float32", "bfloat16"),
+        default="auto",
+        help="the dtype the network runs in (auto: bfloat16 where the CPU has it natively)",
+    )
     ev.add_argument("--json", action="store_true")
     ev.set_defaults(fn=cmd_evaluate)
     return p

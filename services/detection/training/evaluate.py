@@ -17,8 +17,9 @@ def evaluate(
     split: str | None = "test",
     representation: str = "15",
     objects: set[str] | None = None,
+    precision: str = "auto",
 ) -> dict:
-    clf = GraspClassifier.load(weights, representation)
+    clf = GraspClassifier.load(weights, representation, precision)
     data = load_split(data_dir, split, clf.representation, objects)
     scores = clf.score(data.images)
     result = summary(scores, data.labels)
@@ -32,6 +33,7 @@ def evaluate(
         "data": str(data_dir),
         "split": split,
         "representation": clf.representation,
+        "precision": clf.precision,
         **result,
         "by_category": per_category,
         "objects": len(np.unique(data.objects)),
