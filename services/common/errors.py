@@ -17,3 +17,34 @@ class InvalidArgumentError(ValueError):
         self.field = field
         self.problem = problem
         super().__init__(f"{field}: {problem}")
+
+
+class ResourceExhaustedError(InvalidArgumentError):
+    """The input is well formed but larger than the server allows; RESOURCE_EXHAUSTED / 413."""
+
+    reason = "RESOURCE_EXHAUSTED"
+
+
+class DeadlineExceededError(RuntimeError):
+    """The caller's deadline passed before the work finished; DEADLINE_EXCEEDED / 504."""
+
+    reason = "DEADLINE_EXCEEDED"
+
+
+class UnavailableError(RuntimeError):
+    """The service cannot answer yet (model loading, shutting down); UNAVAILABLE / 503."""
+
+    reason = "UNAVAILABLE"
+
+
+class FailedPreconditionError(RuntimeError):
+    """The system is not in a state the call needs (e.g. another client drives the robot);
+    FAILED_PRECONDITION / 409."""
+
+    reason = "FAILED_PRECONDITION"
+
+
+class UnauthenticatedError(RuntimeError):
+    """The call carries no valid credentials; UNAUTHENTICATED / 401."""
+
+    reason = "UNAUTHENTICATED"

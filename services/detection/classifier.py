@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from services.common.deadline import NO_DEADLINE, Deadline
 from services.common.errors import InvalidArgumentError
 from services.detection.lenet import LeNet
 
@@ -79,7 +80,7 @@ class GraspClassifier:
         return cls(net, doc["representation"], doc.get("meta", {}), precision=precision)
 
     @torch.inference_mode()
-    def score(self, images: np.ndarray) -> np.ndarray:
+    def score(self, images: np.ndarray, deadline: Deadline = NO_DEADLINE) -> np.ndarray:
         """Probability of a grasp for each (N, C, size, size) uint8 image."""
         if images.ndim != 4 or images.shape[1] != self.net.channels:
             raise InvalidArgumentError(
@@ -90,6 +91,7 @@ class GraspClassifier:
         self.net.eval()
         out = np.empty(len(images), dtype=np.float64)
         for lo in range(0, len(images), self.batch_size):
+            deadline.check("classification")
             batch = torch.from_numpy(np.ascontiguousarray(images[lo : lo + self.batch_size]))
             x = batch.to(PRECISIONS[self.precision]).div_(255.0)
             logits = self.net(x.contiguous(memory_format=torch.channels_last)).float()

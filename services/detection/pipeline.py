@@ -7,6 +7,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from services.common.deadline import NO_DEADLINE, Deadline
 from services.detection.candidates import CandidateSet, sample_grasp_candidates
 from services.detection.classifier import GraspClassifier
 from services.detection.cloud import GraspRegion, ViewCloud
@@ -35,6 +36,7 @@ def run_detection(
     hand: HandGeometry | None = None,
     region: GraspRegion | None = None,
     classifier: GraspClassifier | None = None,
+    deadline: Deadline = NO_DEADLINE,
 ) -> DetectionRun:
     """Candidates, their images and, with a classifier, their scores (grasps best first).
 
@@ -45,10 +47,12 @@ def run_detection(
         )
     t0 = time.perf_counter()
     cs = sample_grasp_candidates(cloud, hand, params, region)
+    deadline.check("candidate search")
     images = cs.images(image_params)
+    deadline.check("grasp images")
     if classifier is not None:
         t1 = time.perf_counter()
-        scores = classifier.score(images)
+        scores = classifier.score(images, deadline)
         cs.timings["classify"] = time.perf_counter() - t1
         order = np.argsort(-scores, kind="stable")
         cs = replace(

@@ -1,0 +1,137 @@
+from graspd.v1 import geometry_pb2 as _geometry_pb2
+from graspd.v1 import hand_pb2 as _hand_pb2
+from graspd.v1 import point_cloud_pb2 as _point_cloud_pb2
+from google.protobuf.internal import containers as _containers
+from google.protobuf.internal import enum_type_wrapper as _enum_type_wrapper
+from google.protobuf import descriptor as _descriptor
+from google.protobuf import message as _message
+from collections.abc import Iterable as _Iterable, Mapping as _Mapping
+from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
+
+DESCRIPTOR: _descriptor.FileDescriptor
+
+class ImageRepresentation(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    IMAGE_REPRESENTATION_UNSPECIFIED: _ClassVar[ImageRepresentation]
+    IMAGE_REPRESENTATION_CHANNELS_15: _ClassVar[ImageRepresentation]
+    IMAGE_REPRESENTATION_CHANNELS_12: _ClassVar[ImageRepresentation]
+    IMAGE_REPRESENTATION_CHANNELS_3: _ClassVar[ImageRepresentation]
+    IMAGE_REPRESENTATION_KAPPLER: _ClassVar[ImageRepresentation]
+IMAGE_REPRESENTATION_UNSPECIFIED: ImageRepresentation
+IMAGE_REPRESENTATION_CHANNELS_15: ImageRepresentation
+IMAGE_REPRESENTATION_CHANNELS_12: ImageRepresentation
+IMAGE_REPRESENTATION_CHANNELS_3: ImageRepresentation
+IMAGE_REPRESENTATION_KAPPLER: ImageRepresentation
+
+class GraspRegion(_message.Message):
+    __slots__ = ("point_indices", "sample_points", "box")
+    POINT_INDICES_FIELD_NUMBER: _ClassVar[int]
+    SAMPLE_POINTS_FIELD_NUMBER: _ClassVar[int]
+    BOX_FIELD_NUMBER: _ClassVar[int]
+    point_indices: PointIndices
+    sample_points: SamplePoints
+    box: _geometry_pb2.Box
+    def __init__(self, point_indices: _Optional[_Union[PointIndices, _Mapping]] = ..., sample_points: _Optional[_Union[SamplePoints, _Mapping]] = ..., box: _Optional[_Union[_geometry_pb2.Box, _Mapping]] = ...) -> None: ...
+
+class PointIndices(_message.Message):
+    __slots__ = ("indices",)
+    INDICES_FIELD_NUMBER: _ClassVar[int]
+    indices: _containers.RepeatedScalarFieldContainer[int]
+    def __init__(self, indices: _Optional[_Iterable[int]] = ...) -> None: ...
+
+class SamplePoints(_message.Message):
+    __slots__ = ("points",)
+    POINTS_FIELD_NUMBER: _ClassVar[int]
+    points: _containers.RepeatedCompositeFieldContainer[_geometry_pb2.Vector3]
+    def __init__(self, points: _Optional[_Iterable[_Union[_geometry_pb2.Vector3, _Mapping]]] = ...) -> None: ...
+
+class DetectionParams(_message.Message):
+    __slots__ = ("num_samples", "num_orientations", "representation", "min_score", "max_grasps", "cluster_grasps", "cluster_min_inliers", "seed", "workspace", "voxel_size_m")
+    NUM_SAMPLES_FIELD_NUMBER: _ClassVar[int]
+    NUM_ORIENTATIONS_FIELD_NUMBER: _ClassVar[int]
+    REPRESENTATION_FIELD_NUMBER: _ClassVar[int]
+    MIN_SCORE_FIELD_NUMBER: _ClassVar[int]
+    MAX_GRASPS_FIELD_NUMBER: _ClassVar[int]
+    CLUSTER_GRASPS_FIELD_NUMBER: _ClassVar[int]
+    CLUSTER_MIN_INLIERS_FIELD_NUMBER: _ClassVar[int]
+    SEED_FIELD_NUMBER: _ClassVar[int]
+    WORKSPACE_FIELD_NUMBER: _ClassVar[int]
+    VOXEL_SIZE_M_FIELD_NUMBER: _ClassVar[int]
+    num_samples: int
+    num_orientations: int
+    representation: ImageRepresentation
+    min_score: float
+    max_grasps: int
+    cluster_grasps: bool
+    cluster_min_inliers: int
+    seed: int
+    workspace: _geometry_pb2.Box
+    voxel_size_m: float
+    def __init__(self, num_samples: _Optional[int] = ..., num_orientations: _Optional[int] = ..., representation: _Optional[_Union[ImageRepresentation, str]] = ..., min_score: _Optional[float] = ..., max_grasps: _Optional[int] = ..., cluster_grasps: _Optional[bool] = ..., cluster_min_inliers: _Optional[int] = ..., seed: _Optional[int] = ..., workspace: _Optional[_Union[_geometry_pb2.Box, _Mapping]] = ..., voxel_size_m: _Optional[float] = ...) -> None: ...
+
+class Grasp(_message.Message):
+    __slots__ = ("pose", "width_m", "score", "sample_point")
+    POSE_FIELD_NUMBER: _ClassVar[int]
+    WIDTH_M_FIELD_NUMBER: _ClassVar[int]
+    SCORE_FIELD_NUMBER: _ClassVar[int]
+    SAMPLE_POINT_FIELD_NUMBER: _ClassVar[int]
+    pose: _geometry_pb2.Pose
+    width_m: float
+    score: float
+    sample_point: _geometry_pb2.Vector3
+    def __init__(self, pose: _Optional[_Union[_geometry_pb2.Pose, _Mapping]] = ..., width_m: _Optional[float] = ..., score: _Optional[float] = ..., sample_point: _Optional[_Union[_geometry_pb2.Vector3, _Mapping]] = ...) -> None: ...
+
+class DetectGraspsRequest(_message.Message):
+    __slots__ = ("cloud", "region", "hand", "params")
+    CLOUD_FIELD_NUMBER: _ClassVar[int]
+    REGION_FIELD_NUMBER: _ClassVar[int]
+    HAND_FIELD_NUMBER: _ClassVar[int]
+    PARAMS_FIELD_NUMBER: _ClassVar[int]
+    cloud: _point_cloud_pb2.SensedCloud
+    region: GraspRegion
+    hand: _hand_pb2.HandGeometry
+    params: DetectionParams
+    def __init__(self, cloud: _Optional[_Union[_point_cloud_pb2.SensedCloud, _Mapping]] = ..., region: _Optional[_Union[GraspRegion, _Mapping]] = ..., hand: _Optional[_Union[_hand_pb2.HandGeometry, _Mapping]] = ..., params: _Optional[_Union[DetectionParams, _Mapping]] = ...) -> None: ...
+
+class DetectionStats(_message.Message):
+    __slots__ = ("points_used", "candidate_count", "stage_seconds", "total_seconds", "model")
+    class StageSecondsEntry(_message.Message):
+        __slots__ = ("key", "value")
+        KEY_FIELD_NUMBER: _ClassVar[int]
+        VALUE_FIELD_NUMBER: _ClassVar[int]
+        key: str
+        value: float
+        def __init__(self, key: _Optional[str] = ..., value: _Optional[float] = ...) -> None: ...
+    POINTS_USED_FIELD_NUMBER: _ClassVar[int]
+    CANDIDATE_COUNT_FIELD_NUMBER: _ClassVar[int]
+    STAGE_SECONDS_FIELD_NUMBER: _ClassVar[int]
+    TOTAL_SECONDS_FIELD_NUMBER: _ClassVar[int]
+    MODEL_FIELD_NUMBER: _ClassVar[int]
+    points_used: int
+    candidate_count: int
+    stage_seconds: _containers.ScalarMap[str, float]
+    total_seconds: float
+    model: str
+    def __init__(self, points_used: _Optional[int] = ..., candidate_count: _Optional[int] = ..., stage_seconds: _Optional[_Mapping[str, float]] = ..., total_seconds: _Optional[float] = ..., model: _Optional[str] = ...) -> None: ...
+
+class DetectGraspsResponse(_message.Message):
+    __slots__ = ("grasps", "frame_id", "stats")
+    GRASPS_FIELD_NUMBER: _ClassVar[int]
+    FRAME_ID_FIELD_NUMBER: _ClassVar[int]
+    STATS_FIELD_NUMBER: _ClassVar[int]
+    grasps: _containers.RepeatedCompositeFieldContainer[Grasp]
+    frame_id: str
+    stats: DetectionStats
+    def __init__(self, grasps: _Optional[_Iterable[_Union[Grasp, _Mapping]]] = ..., frame_id: _Optional[str] = ..., stats: _Optional[_Union[DetectionStats, _Mapping]] = ...) -> None: ...
+
+class BatchDetectGraspsRequest(_message.Message):
+    __slots__ = ("requests",)
+    REQUESTS_FIELD_NUMBER: _ClassVar[int]
+    requests: _containers.RepeatedCompositeFieldContainer[DetectGraspsRequest]
+    def __init__(self, requests: _Optional[_Iterable[_Union[DetectGraspsRequest, _Mapping]]] = ...) -> None: ...
+
+class BatchDetectGraspsResponse(_message.Message):
+    __slots__ = ("responses",)
+    RESPONSES_FIELD_NUMBER: _ClassVar[int]
+    responses: _containers.RepeatedCompositeFieldContainer[DetectGraspsResponse]
+    def __init__(self, responses: _Optional[_Iterable[_Union[DetectGraspsResponse, _Mapping]]] = ...) -> None: ...

@@ -1,0 +1,47 @@
+"""`python -m services.<name>` for every service: flags over environment over defaults."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from collections.abc import Callable
+
+from services.common.server import ServerSettings, ServiceServer, serve_forever
+
+
+def run_service(
+    name: str,
+    settings_cls: type[ServerSettings],
+    build: Callable,
+    argv: list[str] | None = None,
+) -> int:
+    """Parse flags named after the settings' fields (--grpc-port for grpc_port), start, serve."""
+    defaults = settings_cls()
+    p = argparse.ArgumentParser(
+        prog=f"python -m services.{name}",
+        description=f"graspd {name} service (gRPC + HTTP). Environment variables "
+        f"{settings_cls.model_config.get('env_prefix', '')}<FIELD> set the same; flags win.",
+    )
+    for field, info in settings_cls.model_fields.items():
+        default = getattr(defaults, field)
+        kind = info.annotation if info.annotation in (int, float, str) else str
+        p.add_argument(
+            "--" + field.replace("_", "-"),
+            type=kind,
+            default=None,
+            help=f"default {default!r}",
+        )
+    args = p.parse_args(argv)
+    overrides = {k: v for k, v in vars(args).items() if v is not None}
+    settings = settings_cls(**overrides)
+    logging.basicConfig(
+        level=getattr(logging, settings.log_level.upper(), logging.INFO),
+        format=f"%(asctime)s {name} %(levelname)s %(name)s: %(message)s",
+    )
+    server: ServiceServer = build(settings)
+    server.start()
+    print(
+        f"graspd {name}: grpc {server.grpc_address} http {server.http_url}",
+        flush=True,
+    )
+    return serve_forever(server)

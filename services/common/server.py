@@ -1,0 +1,463 @@
+"""Server bootstrap shared by the three services: one core, two transports.
+
+A service is described once (ServiceDef: its methods with request/response classes, HTTP
+paths and a handler taking the request message and a Deadline). From that description this
+module serves:
+
+- gRPC on a thread pool, with grpc.health.v1 health checking, reflection, message limits
+  (default 100 MiB; gRPC's own default is 4 MiB), the caller's deadline passed to the handler,
+  and errors as google.rpc.Status (BadRequest field violation + ErrorInfo reason);
+- HTTP with FastAPI/uvicorn: POST (or GET) on the method's path taking protobuf's JSON mapping
+  or application/x-protobuf, answering in the format the Accept header asks for (JSON by
+  default); the X-Server-Timeout header (seconds) is the HTTP deadline; /healthz (alive),
+  /readyz (start-up done), /metrics (Prometheus), /docs and /openapi.json with the message
+  schemas generated from the .proto descriptors.
+
+Requests are parsed inside the handler wrapper (gRPC gets raw bytes), so a malformed body is
+INVALID_ARGUMENT / 400, never an INTERNAL error from a deserializer.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import signal
+import threading
+import time
+from collections.abc import Callable
+from concurrent import futures
+from dataclasses import dataclass, field
+
+import grpc
+import uvicorn
+from fastapi import FastAPI, Request, Response
+from fastapi.concurrency import run_in_threadpool
+from google.protobuf import json_format
+from google.protobuf.message import DecodeError, Message
+from grpc_health.v1 import health, health_pb2, health_pb2_grpc
+from grpc_reflection.v1alpha import reflection
+from grpc_status import rpc_status
+from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from services.common.deadline import Deadline
+from services.common.errors import (
+    InvalidArgumentError,
+    ResourceExhaustedError,
+    UnavailableError,
+)
+from services.common.metrics import ServiceMetrics
+from services.common.openapi import message_schemas
+from services.common.status import report_for
+
+log = logging.getLogger("graspd.server")
+PROTOBUF = "application/x-protobuf"
+MiB = 1024 * 1024
+
+
+class ServerSettings(BaseSettings):
+    """Flags and environment variables every service takes (GRASPD_<SERVICE>_<NAME>)."""
+
+    model_config = SettingsConfigDict(extra="ignore")
+
+    host: str = "127.0.0.1"
+    grpc_port: int = 0
+    http_port: int = 0
+    grpc_workers: int = 8
+    max_message_bytes: int = 100 * MiB
+    shutdown_grace_s: float = 10.0
+    log_level: str = "info"
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str
+    request_cls: type[Message]
+    response_cls: type[Message]
+    handler: Callable[[Message, Deadline], Message]
+    http_path: str
+    http_method: str = "POST"
+    summary: str = ""
+    needs_ready: bool = True
+
+
+@dataclass
+class ServiceDef:
+    full_name: str  # graspd.v1.DetectionService
+    short_name: str  # detection
+    methods: list[Method]
+    # Runs in a background thread at start; the service is ready when it returns.
+    startup: Callable[[], None] = lambda: None
+    description: str = ""
+    extra_http: Callable[[FastAPI], None] | None = None
+    ready: threading.Event = field(default_factory=threading.Event)
+    startup_error: BaseException | None = None
+
+
+def _parse(cls: type[Message], body: bytes, json_body: bool) -> Message:
+    msg = cls()
+    try:
+        if json_body:
+            json_format.Parse(body.decode("utf-8") if body else "{}", msg)
+        else:
+            msg.ParseFromString(body)
+    except (json_format.ParseError, DecodeError, UnicodeDecodeError, RecursionError) as exc:
+        kind = "JSON" if json_body else "protobuf"
+        raise InvalidArgumentError(
+            "body", f"is not a valid {kind} {cls.DESCRIPTOR.full_name}: {exc}"
+        ) from exc
+    return msg
+
+
+class ServiceServer:
+    """Both transports of one service; start() binds, stop() drains."""
+
+    def __init__(self, service: ServiceDef, settings: ServerSettings) -> None:
+        self.service = service
+        self.settings = settings
+        self.metrics = ServiceMetrics(service.short_name)
+        self.health = health.HealthServicer(experimental_non_blocking=True)
+        self._grpc: grpc.Server | None = None
+        self._uvicorn: uvicorn.Server | None = None
+        self._http_thread: threading.Thread | None = None
+        self._stopping = threading.Event()
+        self.grpc_port = 0
+        self.http_port = 0
+        self.app = self._build_app()
+
+    # -- lifecycle --------------------------------------------------------------------------
+
+    def start(self, wait_ready: bool = False, timeout_s: float = 120.0) -> ServiceServer:
+        s = self.settings
+        self._set_health(False)
+        opts = [
+            ("grpc.max_receive_message_length", s.max_message_bytes),
+            ("grpc.max_send_message_length", s.max_message_bytes),
+            ("grpc.so_reuseport", 0),
+        ]
+        self._grpc = grpc.server(
+            futures.ThreadPoolExecutor(
+                max_workers=s.grpc_workers, thread_name_prefix=f"{self.service.short_name}-grpc"
+            ),
+            options=opts,
+        )
+        self._grpc.add_generic_rpc_handlers((self._grpc_handlers(),))
+        health_pb2_grpc.add_HealthServicer_to_server(self.health, self._grpc)
+        reflection.enable_server_reflection(
+            (
+                self.service.full_name,
+                health_pb2.DESCRIPTOR.services_by_name["Health"].full_name,
+                reflection.SERVICE_NAME,
+            ),
+            self._grpc,
+        )
+        self.grpc_port = self._grpc.add_insecure_port(f"{s.host}:{s.grpc_port}")
+        if self.grpc_port == 0:
+            raise OSError(f"cannot bind gRPC on {s.host}:{s.grpc_port}")
+        self._grpc.start()
+        config = uvicorn.Config(
+            self.app,
+            host=s.host,
+            port=s.http_port,
+            log_level="warning",
+            lifespan="off",
+            access_log=False,
+            timeout_graceful_shutdown=int(s.shutdown_grace_s),
+        )
+        self._uvicorn = uvicorn.Server(config)
+        self._http_thread = threading.Thread(
+            target=self._uvicorn.run, name=f"{self.service.short_name}-http", daemon=True
+        )
+        self._http_thread.start()
+        t0 = time.monotonic()
+        while not self._uvicorn.started:
+            if not self._http_thread.is_alive():
+                raise OSError(f"cannot bind HTTP on {s.host}:{s.http_port}")
+            if time.monotonic() - t0 > 30:
+                raise TimeoutError("HTTP server did not start in 30 s")
+            time.sleep(0.01)
+        self.http_port = self._uvicorn.servers[0].sockets[0].getsockname()[1]
+        threading.Thread(target=self._run_startup, name="startup", daemon=True).start()
+        log.info(
+            "%s listening: grpc %s:%d http %s:%d",
+            self.service.short_name,
+            s.host,
+            self.grpc_port,
+            s.host,
+            self.http_port,
+        )
+        if wait_ready:
+            self.wait_ready(timeout_s)
+        return self
+
+    def wait_ready(self, timeout_s: float = 120.0) -> None:
+        t0 = time.monotonic()
+        while not self.service.ready.wait(0.05):
+            if self.service.startup_error is not None:
+                raise RuntimeError(
+                    f"{self.service.short_name} start-up failed: {self.service.startup_error}"
+                ) from self.service.startup_error
+            if time.monotonic() - t0 > timeout_s:
+                raise TimeoutError(f"{self.service.short_name} not ready after {timeout_s} s")
+
+    def _run_startup(self) -> None:
+        try:
+            self.service.startup()
+        except BaseException as exc:  # reported by /readyz, wait_ready and the process exit
+            log.error("%s start-up failed: %s", self.service.short_name, exc)
+            self.service.startup_error = exc
+            return
+        self.service.ready.set()
+        self.metrics.ready.labels(self.service.short_name).set(1)
+        if not self._stopping.is_set():
+            self._set_health(True)
+
+    def _set_health(self, serving: bool) -> None:
+        st = (
+            health_pb2.HealthCheckResponse.SERVING
+            if serving
+            else health_pb2.HealthCheckResponse.NOT_SERVING
+        )
+        self.health.set("", st)
+        self.health.set(self.service.full_name, st)
+
+    def stop(self, grace_s: float | None = None) -> None:
+        """Health NOT_SERVING first, then stop taking calls and let in-flight ones finish."""
+        grace = self.settings.shutdown_grace_s if grace_s is None else grace_s
+        self._stopping.set()
+        self._set_health(False)
+        if self._uvicorn is not None:
+            self._uvicorn.should_exit = True
+        if self._grpc is not None:
+            self._grpc.stop(grace).wait()
+        if self._http_thread is not None:
+            self._http_thread.join(grace + 5)
+
+    def __enter__(self) -> ServiceServer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop(1.0)
+
+    @property
+    def grpc_address(self) -> str:
+        return f"{self.settings.host}:{self.grpc_port}"
+
+    @property
+    def http_url(self) -> str:
+        return f"http://{self.settings.host}:{self.http_port}"
+
+    # -- shared call path ------------------------------------------------------------------
+
+    def _call(self, method: Method, body: bytes, json_body: bool, deadline: Deadline) -> Message:
+        if method.needs_ready and not self.service.ready.is_set():
+            why = self.service.startup_error
+            raise UnavailableError(
+                f"{self.service.short_name} is not ready"
+                + (f": start-up failed: {why}" if why else ": still starting")
+            )
+        if self._stopping.is_set():
+            raise UnavailableError(f"{self.service.short_name} is shutting down")
+        request = _parse(method.request_cls, body, json_body)
+        return method.handler(request, deadline)
+
+    # -- gRPC ------------------------------------------------------------------------------
+
+    def _grpc_handlers(self) -> grpc.GenericRpcHandler:
+        handlers = {
+            m.name: grpc.unary_unary_rpc_method_handler(
+                self._grpc_fn(m),
+                request_deserializer=None,  # raw bytes: parsed in _call
+                response_serializer=lambda msg: msg.SerializeToString(),
+            )
+            for m in self.service.methods
+        }
+        return grpc.method_handlers_generic_handler(self.service.full_name, handlers)
+
+    def _grpc_fn(self, method: Method) -> Callable:
+        gauge = self.metrics.in_flight.labels(self.service.short_name)
+
+        def fn(request: bytes, context: grpc.ServicerContext) -> Message:
+            t0 = time.perf_counter()
+            gauge.inc()
+            code = "OK"
+            try:
+                return self._call(method, request, False, Deadline.after(context.time_remaining()))
+            except Exception as exc:
+                report = report_for(exc)
+                code = report.grpc_code.name
+                context.abort_with_status(rpc_status.to_status(report.to_status()))
+            finally:
+                gauge.dec()
+                self.metrics.observe(method.name, "grpc", code, time.perf_counter() - t0)
+
+        return fn
+
+    # -- HTTP ------------------------------------------------------------------------------
+
+    def _build_app(self) -> FastAPI:
+        svc = self.service
+        app = FastAPI(
+            title=f"graspd {svc.short_name} service",
+            version="v1",
+            description=svc.description
+            + "\n\nEvery method takes protobuf's JSON mapping (application/json) or binary "
+            "protobuf (application/x-protobuf) and answers in the format the Accept header "
+            "asks for. X-Server-Timeout (seconds) sets the deadline. Errors use Google's JSON "
+            "error body with the same code, message and field violation as gRPC.",
+        )
+        for m in svc.methods:
+            self._add_route(app, m)
+
+        @app.get("/healthz", summary="Liveness: the process answers")
+        def healthz() -> dict:
+            return {"status": "ok"}
+
+        @app.get("/readyz", summary="Readiness: start-up (e.g. model loading) finished")
+        def readyz() -> Response:
+            if svc.ready.is_set() and not self._stopping.is_set():
+                return Response('{"status":"ready"}', media_type="application/json")
+            why = "shutting down" if self._stopping.is_set() else "starting"
+            if svc.startup_error is not None:
+                why = f"start-up failed: {svc.startup_error}"
+            return Response(
+                json.dumps({"status": "not ready", "reason": why}),
+                status_code=503,
+                media_type="application/json",
+            )
+
+        @app.get("/metrics", summary="Prometheus metrics")
+        def metrics() -> Response:
+            return Response(generate_latest(self.metrics.registry), media_type=CONTENT_TYPE_LATEST)
+
+        if svc.extra_http is not None:
+            svc.extra_http(app)
+        schemas = message_schemas(
+            [m.request_cls.DESCRIPTOR for m in svc.methods]
+            + [m.response_cls.DESCRIPTOR for m in svc.methods]
+        )
+        base_openapi = app.openapi
+
+        def openapi() -> dict:
+            if app.openapi_schema is None:
+                doc = base_openapi()
+                doc.setdefault("components", {}).setdefault("schemas", {}).update(schemas)
+                app.openapi_schema = doc
+            return app.openapi_schema
+
+        app.openapi = openapi  # type: ignore[method-assign]
+        return app
+
+    def _add_route(self, app: FastAPI, method: Method) -> None:
+        limit = self.settings.max_message_bytes
+        gauge = self.metrics.in_flight.labels(self.service.short_name)
+        req_name = method.request_cls.DESCRIPTOR.full_name
+        resp_name = method.response_cls.DESCRIPTOR.full_name
+
+        async def endpoint(request: Request) -> Response:
+            t0 = time.perf_counter()
+            ctype = request.headers.get("content-type", "application/json").split(";")[0].strip()
+            accept = request.headers.get("accept", "")
+            wants_proto = PROTOBUF in accept or (ctype == PROTOBUF and "json" not in accept)
+            code = 200
+            gauge.inc()
+            try:
+                deadline = _http_deadline(request)
+                declared = request.headers.get("content-length")
+                if declared is not None and declared.isdigit() and int(declared) > limit:
+                    raise ResourceExhaustedError(
+                        "body", f"{declared} bytes exceed this server's limit of {limit}"
+                    )
+                body = b""
+                async for chunk in request.stream():
+                    body += chunk
+                    if len(body) > limit:
+                        raise ResourceExhaustedError(
+                            "body", f"more than {limit} bytes exceed this server's limit"
+                        )
+                if ctype not in ("application/json", PROTOBUF, "") and request.method == "POST":
+                    raise InvalidArgumentError(
+                        "content-type", f"must be application/json or {PROTOBUF}, got {ctype!r}"
+                    )
+                json_body = ctype != PROTOBUF
+                reply = await run_in_threadpool(self._call, method, body, json_body, deadline)
+                if wants_proto:
+                    return Response(reply.SerializeToString(), media_type=PROTOBUF)
+                return Response(
+                    json_format.MessageToJson(reply, indent=None), media_type="application/json"
+                )
+            except Exception as exc:
+                report = report_for(exc)
+                code = report.http_status
+                return Response(
+                    json.dumps(report.to_json()),
+                    status_code=report.http_status,
+                    media_type="application/json",
+                )
+            finally:
+                gauge.dec()
+                self.metrics.observe(method.name, "http", str(code), time.perf_counter() - t0)
+
+        body_doc = {
+            "required": method.http_method == "POST",
+            "content": {
+                "application/json": {"schema": {"$ref": f"#/components/schemas/{req_name}"}},
+                PROTOBUF: {"schema": {"type": "string", "format": "binary"}},
+            },
+        }
+        app.add_api_route(
+            method.http_path,
+            endpoint,
+            methods=[method.http_method],
+            summary=method.summary or method.name,
+            name=f"{self.service.full_name}.{method.name}",
+            openapi_extra={
+                **({"requestBody": body_doc} if method.http_method == "POST" else {}),
+                "responses": {
+                    "200": {
+                        "description": resp_name,
+                        "content": {
+                            "application/json": {
+                                "schema": {"$ref": f"#/components/schemas/{resp_name}"}
+                            },
+                            PROTOBUF: {"schema": {"type": "string", "format": "binary"}},
+                        },
+                    },
+                    "400": {"description": "INVALID_ARGUMENT: the message names the field"},
+                    "413": {"description": "RESOURCE_EXHAUSTED: the input is too large"},
+                    "503": {"description": "UNAVAILABLE: starting or shutting down"},
+                    "504": {"description": "DEADLINE_EXCEEDED"},
+                },
+            },
+        )
+
+
+def _http_deadline(request: Request) -> Deadline:
+    raw = request.headers.get("x-server-timeout")
+    if raw is None:
+        return Deadline()
+    try:
+        seconds = float(raw)
+    except ValueError:
+        raise InvalidArgumentError("X-Server-Timeout", f"must be seconds, got {raw!r}") from None
+    if not seconds > 0 or seconds != seconds:
+        raise InvalidArgumentError("X-Server-Timeout", f"must be positive, got {raw!r}")
+    return Deadline.after(seconds)
+
+
+def serve_forever(server: ServiceServer) -> int:
+    """Run until SIGTERM/SIGINT, then drain; exit status 1 if start-up failed."""
+    done = threading.Event()
+
+    def on_signal(signum: int, _frame: object) -> None:
+        log.info("signal %d: draining", signum)
+        done.set()
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    while not done.wait(0.2):
+        if server.service.startup_error is not None:
+            server.stop(0)
+            return 1
+    server.stop()
+    return 0

@@ -1,0 +1,128 @@
+"""The detection service's core: models loaded once, requests run under a concurrency limit.
+
+Transport-free (no grpc, fastapi or protobuf here): grpc_api.py and http_api.py decode their
+messages with wire.py into a DetectRequest and call Detector.detect.
+
+Concurrency model: any number of callers may call detect() at once from the transports'
+thread pools; at most ``max_concurrent`` detections run at a time (default 1) and the others
+wait for a slot, each until its own deadline. One detection already uses every core (candidate
+search and images split across ``threads`` threads, the CNN across torch's intra-op threads),
+so running more at once on a small machine only makes each slower. The classifiers are
+read-only after load() and safe to share; results do not depend on how many requests run
+together (tests/test_detection_service.py checks 8 parallel against 8 serial).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import torch
+
+from services.common.deadline import NO_DEADLINE, Deadline
+from services.common.errors import DeadlineExceededError, InvalidArgumentError
+from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier, sha256
+from services.detection.cloud import GraspRegion, ViewCloud
+from services.detection.clustering import cluster_grasps
+from services.detection.grasps import Grasps
+from services.detection.hand import HandGeometry
+from services.detection.params import CandidateParams, ImageParams
+from services.detection.pipeline import run_detection
+
+
+@dataclass(frozen=True)
+class DetectRequest:
+    cloud: ViewCloud
+    region: GraspRegion | None = None
+    hand: HandGeometry = field(default_factory=HandGeometry)
+    params: CandidateParams = field(default_factory=CandidateParams)
+    representation: str = "15"
+    min_score: float = 0.0
+    max_grasps: int = 0  # 0: all
+    cluster: bool = False
+    cluster_min_inliers: int = 1
+
+
+@dataclass(frozen=True)
+class DetectResult:
+    grasps: Grasps  # best first
+    points_used: int
+    candidate_count: int
+    seconds: dict[str, float]
+    model: str
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    threads: int = 0  # 0: every available CPU
+    max_concurrent: int = 1
+    representations: tuple[str, ...] = ("15", "3")
+    weights: dict[str, str] = field(
+        default_factory=dict
+    )  # representation -> file (default: shipped)
+    precision: str = "auto"
+
+
+class Detector:
+    def __init__(self, config: DetectorConfig | None = None) -> None:
+        self.config = config or DetectorConfig()
+        self.classifiers: dict[str, GraspClassifier] = {}
+        self.model_ids: dict[str, str] = {}
+        self._slots = threading.BoundedSemaphore(max(1, self.config.max_concurrent))
+        self.threads = self.config.threads or len(os.sched_getaffinity(0))
+
+    def load(self) -> None:
+        """Load every configured model (the service is ready after this)."""
+        torch.set_num_threads(self.threads)
+        for rep in self.config.representations:
+            path = self.config.weights.get(rep) or DEFAULT_WEIGHTS.get(rep)
+            clf = GraspClassifier.load(path, rep, self.config.precision)
+            # One forward pass so the first request does not pay for oneDNN's kernel set-up.
+            clf.score(np.zeros((2, clf.net.channels, clf.net.size, clf.net.size), np.uint8))
+            self.classifiers[rep] = clf
+            self.model_ids[rep] = f"{rep}-channel LeNet {clf.precision} sha256:{sha256(path)[:16]}"
+
+    def detect(self, req: DetectRequest, deadline: Deadline = NO_DEADLINE) -> DetectResult:
+        clf = self.classifiers.get(req.representation)
+        if clf is None:
+            raise InvalidArgumentError(
+                "params.representation",
+                f"this server has no model for {req.representation!r}; it serves "
+                f"{sorted(self.classifiers)}",
+            )
+        left = deadline.remaining()
+        if not self._slots.acquire(timeout=-1 if left is None else max(0.0, left)):
+            raise DeadlineExceededError("deadline exceeded waiting for a free detection slot")
+        try:
+            t0 = time.perf_counter()
+            params = replace(req.params, workers=self.threads)
+            run = run_detection(
+                req.cloud,
+                params,
+                ImageParams(representation=req.representation),
+                req.hand,
+                req.region,
+                classifier=clf,
+                deadline=deadline,
+            )
+        finally:
+            self._slots.release()
+        grasps = run.candidates.grasps  # sorted best first
+        if req.min_score > 0:
+            grasps = grasps[grasps.scores >= req.min_score]
+        if req.cluster:
+            grasps, _ = cluster_grasps(grasps, req.cluster_min_inliers)
+        if req.max_grasps:
+            grasps = grasps[: req.max_grasps]
+        seconds = {k: float(v) for k, v in run.seconds.items() if v is not None}
+        seconds["total"] = time.perf_counter() - t0
+        return DetectResult(
+            grasps=replace(grasps, frame_id=req.cloud.frame_id),
+            points_used=len(run.candidates.prepared.points),
+            candidate_count=len(run.candidates.grasps),
+            seconds=seconds,
+            model=self.model_ids[req.representation],
+        )

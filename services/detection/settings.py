@@ -1,0 +1,40 @@
+"""Settings of the detection server (flags and GRASPD_DETECTION_* environment variables)."""
+
+from __future__ import annotations
+
+from pydantic_settings import SettingsConfigDict
+
+from services.common.server import ServerSettings, ServiceServer
+from services.detection.api import detection_service
+from services.detection.detector import Detector, DetectorConfig
+
+
+class DetectionSettings(ServerSettings):
+    model_config = SettingsConfigDict(env_prefix="GRASPD_DETECTION_", extra="ignore")
+
+    grpc_port: int = 50051
+    http_port: int = 8051
+    threads: int = 0  # CPU threads per detection; 0: all available
+    max_concurrent: int = 1  # detections running at once; the rest wait (see detector.py)
+    max_points: int = 2_000_000
+    precision: str = "auto"  # auto | float32 | bfloat16
+    representations: str = "15,3"
+    weights_15: str | None = None  # default: the shipped model
+    weights_3: str | None = None
+
+
+def build_server(settings: DetectionSettings) -> ServiceServer:
+    reps = tuple(r.strip() for r in settings.representations.split(",") if r.strip())
+    weights = {
+        rep: path for rep, path in (("15", settings.weights_15), ("3", settings.weights_3)) if path
+    }
+    detector = Detector(
+        DetectorConfig(
+            threads=settings.threads,
+            max_concurrent=settings.max_concurrent,
+            representations=reps,
+            weights=weights,
+            precision=settings.precision,
+        )
+    )
+    return ServiceServer(detection_service(detector, settings.max_points), settings)

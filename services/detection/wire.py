@@ -1,0 +1,190 @@
+"""graspd.v1 detection messages <-> the detector core's dataclasses; the one place either
+transport decodes a detection request, so a field is checked and named the same way on both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields as dc_fields
+
+import numpy as np
+
+from graspd import wire
+from graspd.v1 import detection_pb2
+from services.common.errors import InvalidArgumentError
+from services.detection.cloud import Box, GraspRegion, ViewCloud
+from services.detection.detector import DetectRequest, DetectResult
+from services.detection.hand import HandGeometry
+from services.detection.params import CandidateParams
+
+REPRESENTATION_OF = {
+    detection_pb2.IMAGE_REPRESENTATION_UNSPECIFIED: "15",
+    detection_pb2.IMAGE_REPRESENTATION_CHANNELS_15: "15",
+    detection_pb2.IMAGE_REPRESENTATION_CHANNELS_12: "12",
+    detection_pb2.IMAGE_REPRESENTATION_CHANNELS_3: "3",
+    detection_pb2.IMAGE_REPRESENTATION_KAPPLER: "kappler",
+}
+ENUM_OF = {v: k for k, v in REPRESENTATION_OF.items() if k}
+_HAND_FIELDS = {
+    "finger_width_m": "finger_width",
+    "outer_diameter_m": "outer_diameter",
+    "depth_m": "depth",
+    "height_m": "height",
+    "init_bite_m": "init_bite",
+}
+
+
+def _prefixed(
+    prefix: str, exc: InvalidArgumentError, rename: dict[str, str]
+) -> InvalidArgumentError:
+    """Re-raise a core error under the request's field path."""
+    head, _, rest = exc.field.partition(".")
+    name = rename.get(head, head)
+    path = f"{prefix}.{name}" + (f".{rest}" if rest else "")
+    return type(exc)(path, exc.problem)
+
+
+def _box(msg, field: str) -> Box:
+    return Box.create(
+        wire.from_vector3(msg.min_corner_m), wire.from_vector3(msg.max_corner_m), field
+    )
+
+
+def decode_request(
+    msg: detection_pb2.DetectGraspsRequest, max_points: int, prefix: str = ""
+) -> DetectRequest:
+    """Validate and convert; errors name the field as a path into the request message."""
+    f = (prefix + ".") if prefix else ""
+    if not msg.HasField("cloud"):
+        raise InvalidArgumentError(f"{f}cloud", "is required")
+    cols = wire.decode_point_cloud(msg.cloud.cloud, f"{f}cloud.cloud", max_points)
+    vps = msg.cloud.viewpoints
+    viewpoints = wire.vectors_from(v.position for v in vps) if len(vps) else None
+    if viewpoints is not None and not np.isfinite(viewpoints).all():
+        raise InvalidArgumentError(f"{f}cloud.viewpoints", "contain NaN or infinite positions")
+    camera_index = cols.get("camera_index")
+    if camera_index is not None:
+        v = len(vps) or 1
+        bad = (camera_index < 0) | (camera_index >= v)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InvalidArgumentError(
+                f"{f}cloud.cloud.data",
+                f"point {i} has camera_index {int(camera_index[i])}, out of range for {v} "
+                "viewpoint(s)",
+            )
+    try:
+        cloud = ViewCloud.create(
+            cols["points"],
+            viewpoints=viewpoints,
+            camera_index=camera_index,
+            normals=cols.get("normals"),
+            frame_id=msg.cloud.cloud.frame_id,
+        )
+    except InvalidArgumentError as exc:
+        raise _prefixed(
+            f"{f}cloud", exc, {"points": "cloud.data", "normals": "cloud.data"}
+        ) from exc
+    region = _region(msg, f, len(cloud.points))
+    hand = _hand(msg, f)
+    p = msg.params
+    kwargs: dict = {}
+    if p.HasField("num_samples"):
+        kwargs["num_samples"] = p.num_samples
+    if p.HasField("num_orientations"):
+        kwargs["num_orientations"] = p.num_orientations
+    if p.HasField("seed"):
+        kwargs["seed"] = int(p.seed)
+    if p.HasField("voxel_size_m"):
+        kwargs["voxel_size"] = p.voxel_size_m
+    if p.HasField("workspace"):
+        kwargs["workspace"] = _box(p.workspace, f"{f}params.workspace")
+    try:
+        params = CandidateParams(**kwargs)
+    except InvalidArgumentError as exc:
+        raise _prefixed(f"{f}params", exc, {"voxel_size": "voxel_size_m"}) from exc
+    if p.representation not in REPRESENTATION_OF:
+        raise InvalidArgumentError(f"{f}params.representation", f"unknown value {p.representation}")
+    min_score = p.min_score if p.HasField("min_score") else 0.0
+    if not 0.0 <= min_score <= 1.0:
+        raise InvalidArgumentError(f"{f}params.min_score", f"must lie in [0, 1], got {min_score}")
+    inliers = p.cluster_min_inliers if p.HasField("cluster_min_inliers") else 1
+    return DetectRequest(
+        cloud=cloud,
+        region=region,
+        hand=hand,
+        params=params,
+        representation=REPRESENTATION_OF[p.representation],
+        min_score=min_score,
+        max_grasps=p.max_grasps if p.HasField("max_grasps") else 0,
+        cluster=p.cluster_grasps,
+        cluster_min_inliers=inliers,
+    )
+
+
+def _region(msg, f: str, n_points: int) -> GraspRegion | None:
+    r = msg.region
+    which = r.WhichOneof("region")
+    if which is None:
+        return None
+    if which == "point_indices":
+        idx = np.asarray(r.point_indices.indices, dtype=np.int64)
+        if len(idx) == 0:
+            raise InvalidArgumentError(f"{f}region.point_indices.indices", "is empty")
+        if idx.max() >= n_points:
+            i = int(np.argmax(idx >= n_points))
+            raise InvalidArgumentError(
+                f"{f}region.point_indices.indices[{i}]",
+                f"index {int(idx[i])} is out of range for {n_points} points",
+            )
+        return GraspRegion(indices=idx)
+    if which == "sample_points":
+        pts = wire.vectors_from(r.sample_points.points)
+        if len(pts) == 0:
+            raise InvalidArgumentError(f"{f}region.sample_points.points", "is empty")
+        if not np.isfinite(pts).all():
+            raise InvalidArgumentError(f"{f}region.sample_points.points", "contain NaN or inf")
+        return GraspRegion(sample_points=pts)
+    return GraspRegion(box=_box(r.box, f"{f}region.box"))
+
+
+def _hand(msg, f: str) -> HandGeometry:
+    if not msg.HasField("hand"):
+        return HandGeometry()
+    values = {
+        core: getattr(msg.hand, proto)
+        for proto, core in _HAND_FIELDS.items()
+        if msg.hand.HasField(proto)
+    }
+    try:
+        return HandGeometry(**values)
+    except InvalidArgumentError as exc:
+        rename = {core: proto for proto, core in _HAND_FIELDS.items()}
+        name = exc.field.removeprefix("hand.")
+        raise type(exc)(f"{f}hand.{rename.get(name, name)}", exc.problem) from exc
+
+
+def encode_result(result: DetectResult) -> detection_pb2.DetectGraspsResponse:
+    g = result.grasps
+    quats = g.quaternions if len(g) else np.zeros((0, 4))
+    return detection_pb2.DetectGraspsResponse(
+        grasps=[
+            detection_pb2.Grasp(
+                pose=wire.pose(g.positions[i], quats[i]),
+                width_m=float(g.widths[i]),
+                score=float(g.scores[i]),
+                sample_point=wire.vector3(g.sample_points[i]),
+            )
+            for i in range(len(g))
+        ],
+        frame_id=g.frame_id,
+        stats=detection_pb2.DetectionStats(
+            points_used=result.points_used,
+            candidate_count=result.candidate_count,
+            stage_seconds={k: v for k, v in result.seconds.items() if k != "total"},
+            total_seconds=result.seconds.get("total", 0.0),
+            model=result.model,
+        ),
+    )
+
+
+assert {f.name for f in dc_fields(HandGeometry)} >= set(_HAND_FIELDS.values())
