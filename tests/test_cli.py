@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import open3d as o3d
+
 from graspd.cli import main
 
 

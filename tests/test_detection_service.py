@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
+from pathlib import Path
 
 import grpc
 import httpx
@@ -292,3 +293,33 @@ def test_viewpoints_must_be_finite(grpc_client, scene):
     with pytest.raises(GraspdError) as info:
         grpc_client.detect_request(req)
     assert info.value.field == "cloud.viewpoints"
+
+
+def test_cli_detect_in_process_and_via_server_agree(server, tmp_path):
+    from graspd.cli import main
+
+    scan = Path(__file__).resolve().parents[1].parent / "shared/data/real-scans/table_mug.pcd"
+    docs = []
+    for where in (None, server.grpc_address, server.http_url):
+        out = tmp_path / f"grasps_{len(docs)}.json"
+        png = tmp_path / f"grasps_{len(docs)}.png"
+        argv = ["detect", str(scan), "--num-samples", "30", "--json", str(out), "--png", str(png)]
+        assert main(argv + (["--server", where] if where else [])) == 0
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        docs.append(json.loads(out.read_text()))
+    first = docs[0]["grasps"]
+    assert first and set(first[0]) >= {
+        "position",
+        "quaternion",
+        "approach",
+        "binormal",
+        "axis",
+        "width_m",
+        "score",
+    }
+    assert [g["score"] for g in first] == sorted((g["score"] for g in first), reverse=True)
+    for other in docs[1:]:
+        assert len(other["grasps"]) == len(first)
+        for a, b in zip(first, other["grasps"], strict=True):
+            np.testing.assert_allclose(a["position"], b["position"], atol=1e-9)
+            assert a["score"] == pytest.approx(b["score"], abs=1e-9)

@@ -2,6 +2,7 @@
 
 graspd demo                     detection on a real scan (or a synthetic scene), best first
 graspd candidates SCAN.pcd      grasp candidates of a point-cloud file, as a table or JSON
+graspd detect SCAN.pcd          scored grasps, in-process or via --server; --json, --png
 """
 
 from __future__ import annotations
@@ -146,6 +147,78 @@ def cmd_candidates(args: argparse.Namespace) -> int:
     return 0
 
 
+def detect_scan(args: argparse.Namespace):
+    """(points, GraspSet, stats) for a scan, through the server or the in-process detector.
+
+    Both paths build the same DetectGraspsRequest, so they give the same grasps."""
+    from graspd.client import DetectionClient, build_detect_request
+    from graspd.grasps import GraspSet
+
+    points = read_points(args.scan)
+    viewpoints = np.array(args.viewpoint) if args.viewpoint else None
+    req = build_detect_request(
+        points,
+        viewpoints,
+        frame_id=Path(args.scan).stem,
+        num_samples=args.num_samples,
+        seed=args.seed,
+        representation=args.channels,
+        min_score=args.min_score,
+        max_grasps=args.max_grasps or None,
+        cluster=args.cluster,
+    )
+    if args.server:
+        with DetectionClient(args.server) as client:
+            resp = client.detect_request(req, timeout_s=args.timeout)
+    else:
+        from services.detection.detector import Detector, DetectorConfig
+        from services.detection.wire import decode_request, encode_result
+
+        detector = Detector(DetectorConfig(representations=(args.channels,)))
+        detector.load()
+        resp = encode_result(detector.detect(decode_request(req, max_points=len(points))))
+    return points, viewpoints, GraspSet.from_response(resp), resp.stats
+
+
+def cmd_detect(args: argparse.Namespace) -> int:
+    from graspd.client import GraspdError
+
+    try:
+        points, viewpoints, grasps, stats = detect_scan(args)
+    except GraspdError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    where = args.server or "in-process"
+    print(
+        f"{args.scan}: {len(points)} points, {stats.candidate_count} candidates, "
+        f"{len(grasps)} grasps ({where}, {stats.total_seconds:.2f} s, {stats.model})"
+    )
+    print(f"{'#':>3}  {'score':>5}  {'position (m)':<26} {'approach':<22} {'width':>7}")
+    for i in range(min(args.top, len(grasps))):
+        p = " ".join(f"{v:+.3f}" for v in grasps.positions[i])
+        a = " ".join(f"{v:+.2f}" for v in grasps.approaches[i])
+        width = grasps.widths_m[i] * 100
+        print(f"{i + 1:>3}  {grasps.scores[i]:5.3f}  {p:<26} {a:<22} {width:5.1f}cm")
+    if args.json:
+        doc = {
+            "scan": str(args.scan),
+            "frame_id": grasps.frame_id,
+            "candidate_count": stats.candidate_count,
+            "seconds": dict(stats.stage_seconds, total=stats.total_seconds),
+            "model": stats.model,
+            "grasps": grasps.to_dicts(),
+        }
+        write_atomic(args.json, json.dumps(doc, indent=1))
+        print(f"wrote {len(grasps)} grasps to {args.json}")
+    if args.png:
+        from graspd.render import render_grasps_png
+
+        eye = viewpoints[0] if viewpoints is not None else None
+        render_grasps_png(args.png, points, grasps, eye=eye, top=args.top)
+        print(f"wrote {args.png}")
+    return 0
+
+
 def cmd_dataset_generate(args: argparse.Namespace) -> int:
     import logging
 
@@ -240,6 +313,29 @@ def build_parser() -> argparse.ArgumentParser:
     cand.add_argument("--top", type=int, default=10)
     cand.add_argument("--json", metavar="OUT.json", help="write every candidate as JSON")
     cand.set_defaults(fn=cmd_candidates)
+
+    det = sub.add_parser("detect", help="scored grasps of a point-cloud file")
+    det.add_argument("scan", help="PCD or PLY file")
+    det.add_argument(
+        "--viewpoint",
+        type=float,
+        nargs=3,
+        action="append",
+        metavar=("X", "Y", "Z"),
+        help="camera position in the cloud's frame (repeat; default: origin)",
+    )
+    det.add_argument("--server", help="detection service: host:port (gRPC) or http://host:port")
+    det.add_argument("--timeout", type=float, default=60.0, help="seconds (with --server)")
+    det.add_argument("--num-samples", type=int, default=500)
+    det.add_argument("--seed", type=int, default=0)
+    det.add_argument("--channels", choices=("15", "3"), default="15")
+    det.add_argument("--min-score", type=float, default=None)
+    det.add_argument("--max-grasps", type=int, default=0, help="0: all")
+    det.add_argument("--cluster", action="store_true", help="GPD's grasp clustering")
+    det.add_argument("--top", type=int, default=10, help="grasps printed and drawn")
+    det.add_argument("--json", metavar="OUT.json", help="write the grasps, best first")
+    det.add_argument("--png", metavar="OUT.png", help="draw the cloud and the best grasps")
+    det.set_defaults(fn=cmd_detect)
 
     ds = sub.add_parser("dataset", help="training data").add_subparsers(
         dest="action", required=True

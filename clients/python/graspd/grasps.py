@@ -81,7 +81,7 @@ class GraspSet:
         return [
             {
                 "position": self.positions[i].tolist(),
-                "quaternion_xyzw": self.quaternions[i].tolist(),
+                "quaternion": dict(zip("xyzw", self.quaternions[i].tolist(), strict=True)),
                 "approach": r[i, :, 0].tolist(),
                 "binormal": r[i, :, 1].tolist(),
                 "axis": r[i, :, 2].tolist(),
