@@ -9,7 +9,7 @@ from dataclasses import fields as dc_fields
 import numpy as np
 
 from graspd import wire
-from graspd.v1 import detection_pb2
+from graspd.v1 import detection_pb2, grasp_pb2
 from services.common.errors import InvalidArgumentError
 from services.detection.cloud import Box, GraspRegion, ViewCloud
 from services.detection.detector import DetectRequest, DetectResult
@@ -168,7 +168,7 @@ def encode_result(result: DetectResult) -> detection_pb2.DetectGraspsResponse:
     quats = g.quaternions if len(g) else np.zeros((0, 4))
     return detection_pb2.DetectGraspsResponse(
         grasps=[
-            detection_pb2.Grasp(
+            grasp_pb2.Grasp(
                 pose=wire.pose(g.positions[i], quats[i]),
                 width_m=float(g.widths[i]),
                 score=float(g.scores[i]),

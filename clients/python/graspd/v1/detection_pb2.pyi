@@ -1,4 +1,5 @@
 from graspd.v1 import geometry_pb2 as _geometry_pb2
+from graspd.v1 import grasp_pb2 as _grasp_pb2
 from graspd.v1 import hand_pb2 as _hand_pb2
 from graspd.v1 import point_cloud_pb2 as _point_cloud_pb2
 from google.protobuf.internal import containers as _containers
@@ -69,18 +70,6 @@ class DetectionParams(_message.Message):
     voxel_size_m: float
     def __init__(self, num_samples: _Optional[int] = ..., num_orientations: _Optional[int] = ..., representation: _Optional[_Union[ImageRepresentation, str]] = ..., min_score: _Optional[float] = ..., max_grasps: _Optional[int] = ..., cluster_grasps: _Optional[bool] = ..., cluster_min_inliers: _Optional[int] = ..., seed: _Optional[int] = ..., workspace: _Optional[_Union[_geometry_pb2.Box, _Mapping]] = ..., voxel_size_m: _Optional[float] = ...) -> None: ...
 
-class Grasp(_message.Message):
-    __slots__ = ("pose", "width_m", "score", "sample_point")
-    POSE_FIELD_NUMBER: _ClassVar[int]
-    WIDTH_M_FIELD_NUMBER: _ClassVar[int]
-    SCORE_FIELD_NUMBER: _ClassVar[int]
-    SAMPLE_POINT_FIELD_NUMBER: _ClassVar[int]
-    pose: _geometry_pb2.Pose
-    width_m: float
-    score: float
-    sample_point: _geometry_pb2.Vector3
-    def __init__(self, pose: _Optional[_Union[_geometry_pb2.Pose, _Mapping]] = ..., width_m: _Optional[float] = ..., score: _Optional[float] = ..., sample_point: _Optional[_Union[_geometry_pb2.Vector3, _Mapping]] = ...) -> None: ...
-
 class DetectGraspsRequest(_message.Message):
     __slots__ = ("cloud", "region", "hand", "params")
     CLOUD_FIELD_NUMBER: _ClassVar[int]
@@ -119,10 +108,10 @@ class DetectGraspsResponse(_message.Message):
     GRASPS_FIELD_NUMBER: _ClassVar[int]
     FRAME_ID_FIELD_NUMBER: _ClassVar[int]
     STATS_FIELD_NUMBER: _ClassVar[int]
-    grasps: _containers.RepeatedCompositeFieldContainer[Grasp]
+    grasps: _containers.RepeatedCompositeFieldContainer[_grasp_pb2.Grasp]
     frame_id: str
     stats: DetectionStats
-    def __init__(self, grasps: _Optional[_Iterable[_Union[Grasp, _Mapping]]] = ..., frame_id: _Optional[str] = ..., stats: _Optional[_Union[DetectionStats, _Mapping]] = ...) -> None: ...
+    def __init__(self, grasps: _Optional[_Iterable[_Union[_grasp_pb2.Grasp, _Mapping]]] = ..., frame_id: _Optional[str] = ..., stats: _Optional[_Union[DetectionStats, _Mapping]] = ...) -> None: ...
 
 class BatchDetectGraspsRequest(_message.Message):
     __slots__ = ("requests",)

@@ -1,0 +1,15 @@
+from google.protobuf.internal import containers as _containers
+from google.protobuf import descriptor as _descriptor
+from google.protobuf import message as _message
+from collections.abc import Iterable as _Iterable
+from typing import ClassVar as _ClassVar, Optional as _Optional
+
+DESCRIPTOR: _descriptor.FileDescriptor
+
+class JointState(_message.Message):
+    __slots__ = ("names", "positions_rad")
+    NAMES_FIELD_NUMBER: _ClassVar[int]
+    POSITIONS_RAD_FIELD_NUMBER: _ClassVar[int]
+    names: _containers.RepeatedScalarFieldContainer[str]
+    positions_rad: _containers.RepeatedScalarFieldContainer[float]
+    def __init__(self, names: _Optional[_Iterable[str]] = ..., positions_rad: _Optional[_Iterable[float]] = ...) -> None: ...

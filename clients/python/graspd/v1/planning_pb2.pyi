@@ -1,0 +1,107 @@
+from graspd.v1 import geometry_pb2 as _geometry_pb2
+from graspd.v1 import grasp_pb2 as _grasp_pb2
+from graspd.v1 import joints_pb2 as _joints_pb2
+from graspd.v1 import point_cloud_pb2 as _point_cloud_pb2
+from google.protobuf.internal import containers as _containers
+from google.protobuf import descriptor as _descriptor
+from google.protobuf import message as _message
+from collections.abc import Iterable as _Iterable, Mapping as _Mapping
+from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
+
+DESCRIPTOR: _descriptor.FileDescriptor
+
+class PlannerParams(_message.Message):
+    __slots__ = ("joint_limit_margin_rad", "min_width_m", "max_width_m", "pre_grasp_distance_m", "lift_height_m", "max_plans", "averaging_distance_m", "averaging_angle_rad", "weight_height", "weight_width", "weight_verticality", "weight_cspace_distance", "skip_cloud_collision")
+    JOINT_LIMIT_MARGIN_RAD_FIELD_NUMBER: _ClassVar[int]
+    MIN_WIDTH_M_FIELD_NUMBER: _ClassVar[int]
+    MAX_WIDTH_M_FIELD_NUMBER: _ClassVar[int]
+    PRE_GRASP_DISTANCE_M_FIELD_NUMBER: _ClassVar[int]
+    LIFT_HEIGHT_M_FIELD_NUMBER: _ClassVar[int]
+    MAX_PLANS_FIELD_NUMBER: _ClassVar[int]
+    AVERAGING_DISTANCE_M_FIELD_NUMBER: _ClassVar[int]
+    AVERAGING_ANGLE_RAD_FIELD_NUMBER: _ClassVar[int]
+    WEIGHT_HEIGHT_FIELD_NUMBER: _ClassVar[int]
+    WEIGHT_WIDTH_FIELD_NUMBER: _ClassVar[int]
+    WEIGHT_VERTICALITY_FIELD_NUMBER: _ClassVar[int]
+    WEIGHT_CSPACE_DISTANCE_FIELD_NUMBER: _ClassVar[int]
+    SKIP_CLOUD_COLLISION_FIELD_NUMBER: _ClassVar[int]
+    joint_limit_margin_rad: float
+    min_width_m: float
+    max_width_m: float
+    pre_grasp_distance_m: float
+    lift_height_m: float
+    max_plans: int
+    averaging_distance_m: float
+    averaging_angle_rad: float
+    weight_height: float
+    weight_width: float
+    weight_verticality: float
+    weight_cspace_distance: float
+    skip_cloud_collision: bool
+    def __init__(self, joint_limit_margin_rad: _Optional[float] = ..., min_width_m: _Optional[float] = ..., max_width_m: _Optional[float] = ..., pre_grasp_distance_m: _Optional[float] = ..., lift_height_m: _Optional[float] = ..., max_plans: _Optional[int] = ..., averaging_distance_m: _Optional[float] = ..., averaging_angle_rad: _Optional[float] = ..., weight_height: _Optional[float] = ..., weight_width: _Optional[float] = ..., weight_verticality: _Optional[float] = ..., weight_cspace_distance: _Optional[float] = ..., skip_cloud_collision: _Optional[bool] = ...) -> None: ...
+
+class PlanGraspsRequest(_message.Message):
+    __slots__ = ("grasps", "cloud", "joint_state", "params")
+    GRASPS_FIELD_NUMBER: _ClassVar[int]
+    CLOUD_FIELD_NUMBER: _ClassVar[int]
+    JOINT_STATE_FIELD_NUMBER: _ClassVar[int]
+    PARAMS_FIELD_NUMBER: _ClassVar[int]
+    grasps: _containers.RepeatedCompositeFieldContainer[_grasp_pb2.Grasp]
+    cloud: _point_cloud_pb2.PointCloud
+    joint_state: _joints_pb2.JointState
+    params: PlannerParams
+    def __init__(self, grasps: _Optional[_Iterable[_Union[_grasp_pb2.Grasp, _Mapping]]] = ..., cloud: _Optional[_Union[_point_cloud_pb2.PointCloud, _Mapping]] = ..., joint_state: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., params: _Optional[_Union[PlannerParams, _Mapping]] = ...) -> None: ...
+
+class UtilityTerms(_message.Message):
+    __slots__ = ("height_m", "width_m", "approach_angle_rad", "cspace_distance_rad")
+    HEIGHT_M_FIELD_NUMBER: _ClassVar[int]
+    WIDTH_M_FIELD_NUMBER: _ClassVar[int]
+    APPROACH_ANGLE_RAD_FIELD_NUMBER: _ClassVar[int]
+    CSPACE_DISTANCE_RAD_FIELD_NUMBER: _ClassVar[int]
+    height_m: float
+    width_m: float
+    approach_angle_rad: float
+    cspace_distance_rad: float
+    def __init__(self, height_m: _Optional[float] = ..., width_m: _Optional[float] = ..., approach_angle_rad: _Optional[float] = ..., cspace_distance_rad: _Optional[float] = ...) -> None: ...
+
+class GraspPlan(_message.Message):
+    __slots__ = ("grasp_index", "grasp", "pre_grasp", "grasp_joints", "lift", "utility", "terms", "gripper_pose")
+    GRASP_INDEX_FIELD_NUMBER: _ClassVar[int]
+    GRASP_FIELD_NUMBER: _ClassVar[int]
+    PRE_GRASP_FIELD_NUMBER: _ClassVar[int]
+    GRASP_JOINTS_FIELD_NUMBER: _ClassVar[int]
+    LIFT_FIELD_NUMBER: _ClassVar[int]
+    UTILITY_FIELD_NUMBER: _ClassVar[int]
+    TERMS_FIELD_NUMBER: _ClassVar[int]
+    GRIPPER_POSE_FIELD_NUMBER: _ClassVar[int]
+    grasp_index: int
+    grasp: _grasp_pb2.Grasp
+    pre_grasp: _joints_pb2.JointState
+    grasp_joints: _joints_pb2.JointState
+    lift: _joints_pb2.JointState
+    utility: float
+    terms: UtilityTerms
+    gripper_pose: _geometry_pb2.Pose
+    def __init__(self, grasp_index: _Optional[int] = ..., grasp: _Optional[_Union[_grasp_pb2.Grasp, _Mapping]] = ..., pre_grasp: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., grasp_joints: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., lift: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., utility: _Optional[float] = ..., terms: _Optional[_Union[UtilityTerms, _Mapping]] = ..., gripper_pose: _Optional[_Union[_geometry_pb2.Pose, _Mapping]] = ...) -> None: ...
+
+class PruneCounts(_message.Message):
+    __slots__ = ("width", "no_ik", "joint_limits", "collision")
+    WIDTH_FIELD_NUMBER: _ClassVar[int]
+    NO_IK_FIELD_NUMBER: _ClassVar[int]
+    JOINT_LIMITS_FIELD_NUMBER: _ClassVar[int]
+    COLLISION_FIELD_NUMBER: _ClassVar[int]
+    width: int
+    no_ik: int
+    joint_limits: int
+    collision: int
+    def __init__(self, width: _Optional[int] = ..., no_ik: _Optional[int] = ..., joint_limits: _Optional[int] = ..., collision: _Optional[int] = ...) -> None: ...
+
+class PlanGraspsResponse(_message.Message):
+    __slots__ = ("plans", "pruned", "seconds")
+    PLANS_FIELD_NUMBER: _ClassVar[int]
+    PRUNED_FIELD_NUMBER: _ClassVar[int]
+    SECONDS_FIELD_NUMBER: _ClassVar[int]
+    plans: _containers.RepeatedCompositeFieldContainer[GraspPlan]
+    pruned: PruneCounts
+    seconds: float
+    def __init__(self, plans: _Optional[_Iterable[_Union[GraspPlan, _Mapping]]] = ..., pruned: _Optional[_Union[PruneCounts, _Mapping]] = ..., seconds: _Optional[float] = ...) -> None: ...
