@@ -12,34 +12,23 @@ Errors from either transport raise GraspdError with the same code, message and f
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from graspd import wire
 from graspd.grasps import GraspSet
+from graspd.rpc import GraspdError, ServiceClient
 from graspd.v1 import detection_pb2, geometry_pb2, hand_pb2, point_cloud_pb2
 
-PROTOBUF = "application/x-protobuf"
-MAX_MESSAGE_BYTES = 100 * 1024 * 1024
+__all__ = ["DetectionClient", "GraspdError", "build_detect_request"]
+
 REPRESENTATIONS = {
     "15": detection_pb2.IMAGE_REPRESENTATION_CHANNELS_15,
     "12": detection_pb2.IMAGE_REPRESENTATION_CHANNELS_12,
     "3": detection_pb2.IMAGE_REPRESENTATION_CHANNELS_3,
     "kappler": detection_pb2.IMAGE_REPRESENTATION_KAPPLER,
 }
-
-
-class GraspdError(Exception):
-    """A call the server refused or could not finish: code is the gRPC status name
-    (INVALID_ARGUMENT, RESOURCE_EXHAUSTED, DEADLINE_EXCEEDED, UNAVAILABLE, ...)."""
-
-    def __init__(self, code: str, message: str, field: str | None = None, http_status=None):
-        super().__init__(f"{code}: {message}")
-        self.code = code
-        self.message = message
-        self.field = field
-        self.http_status = http_status
 
 
 def _box(lower: Sequence[float], upper: Sequence[float]) -> geometry_pb2.Box:
@@ -109,92 +98,15 @@ def build_detect_request(
     return req
 
 
-@dataclass
-class _Http:
-    url: str
-
-    def __post_init__(self) -> None:
-        import httpx
-
-        self.client = httpx.Client(base_url=self.url.rstrip("/"), timeout=None, trust_env=False)
-
-    def call(self, path: str, request, response_cls, timeout_s: float | None):
-        headers = {"content-type": PROTOBUF, "accept": PROTOBUF}
-        if timeout_s is not None:
-            headers["x-server-timeout"] = f"{timeout_s:.3f}"
-        r = self.client.post(
-            path,
-            content=request.SerializeToString(),
-            headers=headers,
-            timeout=None if timeout_s is None else timeout_s + 5.0,
-        )
-        if r.status_code != 200:
-            try:
-                err = r.json()["error"]
-            except ValueError:
-                raise GraspdError("UNKNOWN", r.text[:500], http_status=r.status_code) from None
-            field = None
-            for d in err.get("details", []):
-                for v in d.get("fieldViolations", []):
-                    field = v.get("field")
-            raise GraspdError(err.get("status", "UNKNOWN"), err["message"], field, r.status_code)
-        out = response_cls()
-        out.ParseFromString(r.content)
-        return out
-
-    def close(self) -> None:
-        self.client.close()
-
-
-@dataclass
-class _Grpc:
-    address: str
-
-    def __post_init__(self) -> None:
-        import grpc
-
-        from graspd.v1 import detection_pb2_grpc
-
-        self.channel = grpc.insecure_channel(
-            self.address,
-            options=[
-                ("grpc.max_receive_message_length", MAX_MESSAGE_BYTES),
-                ("grpc.max_send_message_length", MAX_MESSAGE_BYTES),
-            ],
-        )
-        self.stub = detection_pb2_grpc.DetectionServiceStub(self.channel)
-
-    def call(self, method: str, request, timeout_s: float | None):
-        import grpc
-        from google.rpc import error_details_pb2
-        from grpc_status import rpc_status
-
-        try:
-            return getattr(self.stub, method)(request, timeout=timeout_s)
-        except grpc.RpcError as exc:
-            field = None
-            status = rpc_status.from_call(exc)
-            if status is not None:
-                for d in status.details:
-                    if d.Is(error_details_pb2.BadRequest.DESCRIPTOR):
-                        bad = error_details_pb2.BadRequest()
-                        d.Unpack(bad)
-                        field = bad.field_violations[0].field if bad.field_violations else None
-            raise GraspdError(exc.code().name, exc.details() or "", field) from None
-
-    def close(self) -> None:
-        self.channel.close()
-
-
-class DetectionClient:
+class DetectionClient(ServiceClient):
     """A client of graspd.v1.DetectionService. ``address``: "host:port" for gRPC, or an
     http:// URL for HTTP (binary protobuf). Thread safe."""
 
-    def __init__(self, address: str, timeout_s: float | None = 60.0) -> None:
-        self.address = address
-        self.timeout_s = timeout_s
-        self.transport = "http" if address.startswith(("http://", "https://")) else "grpc"
-        self._t = _Http(address) if self.transport == "http" else _Grpc(address)
+    service_full_name = "graspd.v1.DetectionService"
+    http_paths: ClassVar[dict[str, str]] = {
+        "DetectGrasps": "/v1/grasps:detect",
+        "BatchDetectGrasps": "/v1/grasps:batchDetect",
+    }
 
     def detect(
         self,
@@ -214,29 +126,13 @@ class DetectionClient:
     def detect_request(
         self, request: detection_pb2.DetectGraspsRequest, timeout_s: float | None = None
     ) -> detection_pb2.DetectGraspsResponse:
-        t = self.timeout_s if timeout_s is None else timeout_s
-        if self.transport == "http":
-            return self._t.call("/v1/grasps:detect", request, detection_pb2.DetectGraspsResponse, t)
-        return self._t.call("DetectGrasps", request, t)
+        return self._call("DetectGrasps", request, detection_pb2.DetectGraspsResponse, timeout_s)
 
     def batch_detect(
         self, requests: Sequence[detection_pb2.DetectGraspsRequest], timeout_s: float | None = None
     ) -> list[detection_pb2.DetectGraspsResponse]:
         batch = detection_pb2.BatchDetectGraspsRequest(requests=list(requests))
-        t = self.timeout_s if timeout_s is None else timeout_s
-        if self.transport == "http":
-            resp = self._t.call(
-                "/v1/grasps:batchDetect", batch, detection_pb2.BatchDetectGraspsResponse, t
-            )
-        else:
-            resp = self._t.call("BatchDetectGrasps", batch, t)
+        resp = self._call(
+            "BatchDetectGrasps", batch, detection_pb2.BatchDetectGraspsResponse, timeout_s
+        )
         return list(resp.responses)
-
-    def close(self) -> None:
-        self._t.close()
-
-    def __enter__(self) -> DetectionClient:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

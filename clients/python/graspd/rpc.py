@@ -1,0 +1,140 @@
+"""Generic unary clients over gRPC and HTTP with one error type (GraspdError), used by every
+service client in the SDK."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from google.protobuf.message import Message
+
+PROTOBUF = "application/x-protobuf"
+MAX_MESSAGE_BYTES = 100 * 1024 * 1024
+
+
+class GraspdError(Exception):
+    """A call the server refused or could not finish: code is the gRPC status name
+    (INVALID_ARGUMENT, RESOURCE_EXHAUSTED, DEADLINE_EXCEEDED, UNAVAILABLE, ...), field the
+    request field a BadRequest violation names."""
+
+    def __init__(
+        self, code: str, message: str, field: str | None = None, http_status: int | None = None
+    ) -> None:
+        super().__init__(f"{code}: {message}")
+        self.code = code
+        self.message = message
+        self.field = field
+        self.http_status = http_status
+
+
+class GrpcTransport:
+    def __init__(self, address: str, service_full_name: str, metadata=None) -> None:
+        import grpc
+
+        self.channel = grpc.insecure_channel(
+            address,
+            options=[
+                ("grpc.max_receive_message_length", MAX_MESSAGE_BYTES),
+                ("grpc.max_send_message_length", MAX_MESSAGE_BYTES),
+            ],
+        )
+        self.service = service_full_name
+        self.metadata = metadata
+        self._calls: dict[str, object] = {}
+
+    def call(self, method: str, request: Message, response_cls: type[Message], timeout_s):
+        import grpc
+        from google.rpc import error_details_pb2
+        from grpc_status import rpc_status
+
+        fn = self._calls.get(method)
+        if fn is None:
+            fn = self.channel.unary_unary(
+                f"/{self.service}/{method}",
+                request_serializer=lambda m: m.SerializeToString(),
+                response_deserializer=response_cls.FromString,
+            )
+            self._calls[method] = fn
+        try:
+            return fn(request, timeout=timeout_s, metadata=self.metadata)
+        except grpc.RpcError as exc:
+            field = None
+            status = rpc_status.from_call(exc)
+            if status is not None:
+                for d in status.details:
+                    if d.Is(error_details_pb2.BadRequest.DESCRIPTOR):
+                        bad = error_details_pb2.BadRequest()
+                        d.Unpack(bad)
+                        if bad.field_violations:
+                            field = bad.field_violations[0].field
+            raise GraspdError(exc.code().name, exc.details() or "", field) from None
+
+    def close(self) -> None:
+        self.channel.close()
+
+
+class HttpTransport:
+    def __init__(self, url: str, headers: dict[str, str] | None = None) -> None:
+        import httpx
+
+        self.client = httpx.Client(base_url=url.rstrip("/"), timeout=None, trust_env=False)
+        self.headers = headers or {}
+
+    def call(self, path: str, request: Message, response_cls: type[Message], timeout_s):
+        headers = {"content-type": PROTOBUF, "accept": PROTOBUF, **self.headers}
+        if timeout_s is not None:
+            headers["x-server-timeout"] = f"{timeout_s:.3f}"
+        r = self.client.post(
+            path,
+            content=request.SerializeToString(),
+            headers=headers,
+            timeout=None if timeout_s is None else timeout_s + 5.0,
+        )
+        if r.status_code != 200:
+            try:
+                err = r.json()["error"]
+            except (ValueError, KeyError):
+                raise GraspdError("UNKNOWN", r.text[:500], http_status=r.status_code) from None
+            field = None
+            for d in err.get("details", []):
+                for v in d.get("fieldViolations", []):
+                    field = v.get("field")
+            raise GraspdError(err.get("status", "UNKNOWN"), err["message"], field, r.status_code)
+        out = response_cls()
+        out.ParseFromString(r.content)
+        return out
+
+    def close(self) -> None:
+        self.client.close()
+
+
+class ServiceClient:
+    """Base of the SDK's clients: ``address`` is host:port (gRPC) or an http:// URL."""
+
+    service_full_name = ""
+    http_paths: ClassVar[dict[str, str]] = {}
+
+    def __init__(self, address: str, timeout_s: float | None = 60.0, token: str | None = None):
+        self.address = address
+        self.timeout_s = timeout_s
+        self.transport = "http" if address.startswith(("http://", "https://")) else "grpc"
+        if self.transport == "http":
+            headers = {"authorization": f"Bearer {token}"} if token else None
+            self._t = HttpTransport(address, headers)
+        else:
+            md = (("authorization", f"Bearer {token}"),) if token else None
+            self._t = GrpcTransport(address, self.service_full_name, md)
+
+    def _call(self, method: str, request: Message, response_cls, timeout_s=None):
+        t = self.timeout_s if timeout_s is None else timeout_s
+        if self.transport == "http":
+            return self._t.call(self.http_paths[method], request, response_cls, t)
+        return self._t.call(method, request, response_cls, t)
+
+    def close(self) -> None:
+        self._t.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
