@@ -123,6 +123,7 @@ class ServiceServer:
         self._stopping = threading.Event()
         self.grpc_port = 0
         self.http_port = 0
+        self.on_stop: Callable[[], None] | None = None  # releases the core (after draining)
         self.app = self._build_app()
 
     # -- lifecycle --------------------------------------------------------------------------
@@ -232,6 +233,9 @@ class ServiceServer:
             self._grpc.stop(grace).wait()
         if self._http_thread is not None:
             self._http_thread.join(grace + 5)
+        if self.on_stop is not None:
+            self.on_stop()
+            self.on_stop = None
 
     def __enter__(self) -> ServiceServer:
         return self

@@ -1,0 +1,264 @@
+"""Executing a grasp plan on the simulated Baxter, and judging the outcome from physics.
+
+Motion: joint-space moves streamed to pybullet's position controllers every step (gains 0.2 /
+1.0, forces at the URDF efforts; shared/docs/SIMULATION.md measured under 0.1 mm of tracking
+error), on a cubic (smoothstep) profile timed so that no joint exceeds its URDF velocity
+limit; the approach and the lift are further slowed to a Cartesian speed cap (0.10 and
+0.15 m/s at the gripper) because a hand arriving at 1.5 rad/s per joint knocks a pile apart.
+The fingers close under position control with a 10 N force limit at 0.05 m/s.
+
+Judging, all from the physics state, never by moving objects:
+
+- ``collision_before_closing``: before the fingers start to close, a contact between any robot
+  link and an object, the tray or the table with a normal force above ``collision_force_n``
+  (the move stops there, the hand backs out to the pre-grasp and goes home);
+- ``no_contact``: after closing, no object touches either finger pad;
+- ``slipped_or_dropped``: something touched the pads, but after the lift and the 1 s hold no
+  object is touching both pads with its lowest point ``success_height`` above the tray floor;
+- ``object_knocked_out``: an object that was in the tray before the attempt left it (the
+  grasped object excepted). This outranks ``no_contact`` and ``slipped_or_dropped``;
+  on a successful grasp the knocked-out objects are listed but the grasp still counts.
+
+A held object is carried to the home pose over the bin by the arm and released there; once it
+rests inside the bin its body is taken out of the world, so later steps do not pay for it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as pb
+
+from services.robot.baxter import Baxter, Kinematics
+from services.robot.scene import SceneObject, body_pose, in_tray, lowest_point_z
+from services.robot.settings import ControlSettings, LayoutSettings, PhysicsSettings
+
+CAUSES = (
+    "none",
+    "collision_before_closing",
+    "object_knocked_out",
+    "no_contact",
+    "slipped_or_dropped",
+)
+
+
+@dataclass
+class ExecutionOutcome:
+    """What happened when a plan ran. Heights in metres above the tray floor's top."""
+
+    success: bool
+    cause: str  # one of CAUSES; "none" on success
+    grasped_object_id: int | None  # the object held (success) or last touched by both pads
+    grasped_object_name: str | None
+    knocked_out_object_ids: list[int] = field(default_factory=list)
+    released_in_bin: bool = False
+    collision_with: str | None = None  # e.g. "object 3 (065-a_cups)", "tray"
+    held_height: float | None = None  # grasped object's lowest point after the hold
+    sim_seconds: dict[str, float] = field(default_factory=dict)  # per phase, simulated
+    wall_seconds: float = 0.0
+
+
+class ArmController:
+    """Moves the right arm and gripper by stepping one pybullet client."""
+
+    def __init__(
+        self,
+        client: int,
+        robot: Baxter,
+        kinematics: Kinematics,
+        control: ControlSettings,
+        physics: PhysicsSettings,
+    ) -> None:
+        self.client = client
+        self.robot = robot
+        self.kin = kinematics
+        self.control = control
+        self.dt = physics.time_step_s
+        self.target = robot.arm_positions()
+
+    def hold_arm(self, q: np.ndarray) -> None:
+        self.target = np.asarray(q, dtype=np.float64).copy()
+        c = self.control
+        self.robot.command_arm(self.target, np.zeros(7), c.arm_position_gain, c.arm_velocity_gain)
+
+    def step(self, seconds: float, monitor=None) -> tuple[float, object]:
+        """Step ``seconds`` holding the current targets; stops early when ``monitor`` answers."""
+        n = max(1, round(seconds / self.dt))
+        for i in range(n):
+            pb.stepSimulation(physicsClientId=self.client)
+            if monitor is not None:
+                hit = monitor()
+                if hit is not None:
+                    return (i + 1) * self.dt, hit
+        return n * self.dt, None
+
+    def move(self, q_goal: np.ndarray, cartesian_speed: float | None = None, monitor=None):
+        """Move the arm to ``q_goal``; returns (simulated seconds, what the monitor found)."""
+        c = self.control
+        q0 = self.robot.arm_positions()
+        dq = np.asarray(q_goal, dtype=np.float64) - q0
+        # A smoothstep's peak speed is 1.5x its mean: time it so the peak meets the limit.
+        duration = 1.5 * float(
+            np.max(np.abs(dq) / (self.robot.limits.velocity * c.joint_speed_fraction))
+        )
+        if cartesian_speed is not None:
+            p0 = self.robot.link_pose(self.robot.gripper_link)[0]
+            p1 = self.kin.forward(q_goal)[0]
+            duration = max(duration, 1.5 * float(np.linalg.norm(p1 - p0)) / cartesian_speed)
+        n = max(1, int(np.ceil(duration / self.dt)))
+        elapsed = 0.0
+        for i in range(1, n + 1):
+            tau = i / n
+            s = 3 * tau**2 - 2 * tau**3
+            sd = 6 * tau * (1 - tau) / (n * self.dt)
+            self.target = q0 + s * dq
+            self.robot.command_arm(self.target, sd * dq, c.arm_position_gain, c.arm_velocity_gain)
+            pb.stepSimulation(physicsClientId=self.client)
+            elapsed += self.dt
+            if monitor is not None:
+                hit = monitor()
+                if hit is not None:
+                    self.hold_arm(self.robot.arm_positions())
+                    return elapsed, hit
+        self.hold_arm(q_goal)
+        settle = 0.0
+        while settle < c.settle_max_s:
+            if np.max(np.abs(self.robot.arm_positions() - q_goal)) < c.settle_tolerance_rad:
+                break
+            t, hit = self.step(self.dt, monitor)
+            settle += t
+            if hit is not None:
+                return elapsed + settle, hit
+        return elapsed + settle, None
+
+    def fingers(self, opening: float, seconds: float) -> float:
+        c = self.control
+        self.robot.command_fingers(opening, c.gripper_force_n, c.gripper_speed)
+        return self.step(seconds)[0]
+
+
+def pad_contacts(client: int, robot: Baxter, bodies: dict[int, int]) -> dict[int, set[int]]:
+    """{object id: set of pad links touching it} for objects (body -> object id) in contact."""
+    out: dict[int, set[int]] = {}
+    for pad in robot.pads:
+        for c in pb.getContactPoints(bodyA=robot.body, linkIndexA=pad, physicsClientId=client):
+            oid = bodies.get(c[2])
+            if oid is not None:
+                out.setdefault(oid, set()).add(pad)
+    return out
+
+
+class CollisionMonitor:
+    """Finds the first contact of the robot with an object, the tray or the table above a
+    force threshold; returns a description of what was hit, else None."""
+
+    def __init__(self, client: int, robot: Baxter, targets: dict[int, str], force_n: float) -> None:
+        self.client, self.robot, self.targets, self.force = client, robot, targets, force_n
+
+    def __call__(self) -> str | None:
+        for c in pb.getContactPoints(bodyA=self.robot.body, physicsClientId=self.client):
+            name = self.targets.get(c[2])
+            if name is not None and c[9] > self.force:
+                return name
+        return None
+
+
+def execute(
+    client: int,
+    controller: ArmController,
+    objects: list[SceneObject],
+    plan_q: tuple[np.ndarray, np.ndarray, np.ndarray],
+    opening: float,
+    home: np.ndarray,
+    layout: LayoutSettings,
+    static_bodies: dict[str, int],
+) -> ExecutionOutcome:
+    """Run pre-grasp -> grasp -> close -> lift -> hold -> (bin | home) and judge it."""
+    t_wall = time.perf_counter()
+    c = controller.control
+    robot = controller.robot
+    pre, grasp, lift = plan_q
+    live = [o for o in objects if not o.removed]
+    by_body = {o.body: o.object_id for o in live}
+    names = {o.object_id: o.name for o in live}
+    was_in_tray = {o.object_id for o in live if in_tray(body_pose(client, o.body)[0], layout)}
+    targets = {o.body: f"object {o.object_id} ({o.name})" for o in live}
+    targets[static_bodies["tray"]] = "tray"
+    targets[static_bodies["table"]] = "table"
+    monitor = CollisionMonitor(client, robot, targets, c.collision_force_n)
+    sim: dict[str, float] = {}
+    outcome = ExecutionOutcome(False, "none", None, None)
+
+    robot.command_fingers(opening, c.gripper_force_n, c.gripper_speed)
+    sim["to_pre_grasp"], hit = controller.move(pre, monitor=monitor)
+    if hit is None:
+        sim["approach"], hit = controller.move(grasp, c.approach_speed, monitor=monitor)
+    if hit is not None:
+        outcome.cause, outcome.collision_with = "collision_before_closing", hit
+        sim["retreat"] = controller.move(pre)[0]
+        sim["to_home"] = controller.move(home)[0]
+        return _finish(client, outcome, objects, was_in_tray, layout, sim, t_wall, names)
+
+    sim["close"] = controller.fingers(0.0, c.gripper_close_s)
+    touched = pad_contacts(client, robot, by_body)
+    sim["lift"] = controller.move(lift, c.lift_speed)[0]
+    if touched:
+        sim["hold"] = controller.step(c.hold_s)[0]
+    held = {
+        oid: pads for oid, pads in pad_contacts(client, robot, by_body).items() if len(pads) == 2
+    }
+    floor = layout.tray_floor_top_z
+    heights = {oid: lowest_point_z(client, objects[oid]) - floor for oid in held}
+    lifted = [oid for oid in held if heights[oid] >= c.success_height]
+    if lifted:
+        oid = max(lifted, key=lambda i: heights[i])
+        outcome.success, outcome.grasped_object_id = True, oid
+        outcome.held_height = heights[oid]
+        sim["to_bin"] = controller.move(home)[0]
+        sim["release"] = controller.fingers(1.0, c.release_s)
+        obj = objects[oid]
+        outcome.released_in_bin = _in_bin(body_pose(client, obj.body)[0], layout)
+        if outcome.released_in_bin:
+            pb.removeBody(obj.body, physicsClientId=client)
+            obj.removed = True
+    else:
+        both = [oid for oid, pads in touched.items() if len(pads) == 2]
+        if both:
+            outcome.grasped_object_id = both[0]
+        outcome.cause = "slipped_or_dropped" if touched else "no_contact"
+        sim["open"] = controller.fingers(1.0, c.gripper_open_s)
+        sim["to_home"] = controller.move(home)[0]
+    return _finish(client, outcome, objects, was_in_tray, layout, sim, t_wall, names)
+
+
+def _finish(client, outcome, objects, was_in_tray, layout, sim, t_wall, names):
+    knocked = [
+        o.object_id
+        for o in objects
+        if o.object_id in was_in_tray
+        and not o.removed
+        and o.object_id != (outcome.grasped_object_id if outcome.success else None)
+        and not in_tray(body_pose(client, o.body)[0], layout)
+    ]
+    outcome.knocked_out_object_ids = knocked
+    if knocked and outcome.cause in ("no_contact", "slipped_or_dropped"):
+        outcome.cause = "object_knocked_out"
+    if outcome.grasped_object_id is not None:
+        outcome.grasped_object_name = names.get(outcome.grasped_object_id)
+    outcome.sim_seconds = {k: round(v, 4) for k, v in sim.items()}
+    outcome.sim_seconds["total"] = round(sum(sim.values()), 4)
+    outcome.wall_seconds = time.perf_counter() - t_wall
+    return outcome
+
+
+def _in_bin(position: np.ndarray, layout: LayoutSettings) -> bool:
+    cx, cy = layout.bin_center_xy
+    sx, sy = layout.bin_size_xy
+    x, y, z = position
+    return bool(
+        abs(x - cx) < sx / 2
+        and abs(y - cy) < sy / 2
+        and z < layout.table_top_z + layout.bin_wall_height + 0.05
+    )

@@ -1,0 +1,168 @@
+"""Every number the simulated robot runs on, in one place (frozen dataclasses, SI units).
+
+Frames: Baxter's ``base`` frame (x forward, y left, z up). The physics values are the ones
+shared/docs/SIMULATION.md measured to hold the test objects (10/10 trials with +-1 cm and +-10
+deg perturbations); change them only with a new measurement.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+def default_cache_dir() -> Path:
+    """``$GRASPD_CACHE_DIR/robot``, else ``$XDG_CACHE_HOME/graspd/robot`` (~/.cache/...)."""
+    if os.environ.get("GRASPD_CACHE_DIR"):
+        return Path(os.environ["GRASPD_CACHE_DIR"]) / "robot"
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return base / "graspd" / "robot"
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """Solver and contact settings (pybullet 3.2.7)."""
+
+    time_step_s: float = 1.0 / 240.0  # 1/120 s let the fingers sink 9 mm into light objects
+    solver_iterations: int = 150  # 50 iterations dropped 6 of 10 light objects
+    gravity_mps2: float = 9.81
+    # Bullet multiplies the two bodies' coefficients at a contact: pad 1.0 x object 0.7 = 0.7.
+    finger_lateral_friction: float = 1.0
+    object_lateral_friction: float = 0.7  # objects held with 0.5-1.0
+    surface_lateral_friction: float = 0.6  # table, tray, bin, ground
+    spinning_friction: float = 0.0
+    rolling_friction: float = 0.0
+    restitution: float = 0.0
+    # Bullet's deactivation: a body at rest for 2 s sleeps (skipped by the solver) until an
+    # active body touches it. A settled pile then costs almost nothing to step.
+    sleeping: bool = True
+
+
+@dataclass(frozen=True)
+class LayoutSettings:
+    """Where the table, tray and bin are; reachable top-down by the right arm (SIMULATION.md)."""
+
+    table_top_z: float = -0.25
+    table_center_xy: tuple[float, float] = (0.70, -0.45)
+    table_size_xy: tuple[float, float] = (0.80, 1.10)  # front edge at x 0.30 (pedestal clear)
+    table_thickness: float = 0.05
+    ground_z: float = -0.93  # a floor below the table so objects that fall off come to rest
+    tray_center_xy: tuple[float, float] = (0.60, -0.35)
+    tray_size_xy: tuple[float, float] = (0.30, 0.40)  # outer size; its 40 cm side along y
+    tray_floor_thickness: float = 0.01
+    tray_wall_height: float = 0.05  # above the tray floor's top
+    tray_wall_thickness: float = 0.01
+    bin_center_xy: tuple[float, float] = (0.55, -0.82)
+    bin_size_xy: tuple[float, float] = (0.30, 0.30)
+    bin_wall_height: float = 0.12
+    bin_wall_thickness: float = 0.01
+
+    @property
+    def tray_floor_top_z(self) -> float:
+        return self.table_top_z + self.tray_floor_thickness
+
+    @property
+    def tray_inner_min_xy(self) -> tuple[float, float]:
+        cx, cy = self.tray_center_xy
+        sx, sy = self.tray_size_xy
+        t = self.tray_wall_thickness
+        return (cx - sx / 2 + t, cy - sy / 2 + t)
+
+    @property
+    def tray_inner_max_xy(self) -> tuple[float, float]:
+        cx, cy = self.tray_center_xy
+        sx, sy = self.tray_size_xy
+        t = self.tray_wall_thickness
+        return (cx + sx / 2 - t, cy + sy / 2 - t)
+
+
+@dataclass(frozen=True)
+class PourSettings:
+    """The paper's protocol: objects in a box above the tray, shaken, poured, settled."""
+
+    num_objects: int = 10
+    box_inner_size: float = 0.25  # a cubic container
+    box_floor_above_tray: float = 0.10  # container floor 10 cm above the tray floor
+    box_wall_thickness: float = 0.01
+    drop_spacing: float = 0.03  # vertical gap between objects' bounding spheres when placed
+    fill_settle_s: float = 1.0  # simulated time for the objects to fall into the box
+    shake_s: float = 0.5
+    shake_amplitude: float = 0.02  # metres, horizontal, circular
+    shake_frequency_hz: float = 2.0
+    pour_s: float = 1.0  # after the floor is removed
+    settle_s: float = 0.5  # after the walls are removed
+    settle_max_s: float = 1.5  # more settling while anything still moves
+    rest_speed: float = 0.01  # m/s (and rad/s x 0.1 m) below which an object is at rest
+
+
+@dataclass(frozen=True)
+class ControlSettings:
+    """Arm and gripper control; success criteria of a grasp."""
+
+    arm_position_gain: float = 0.2
+    arm_velocity_gain: float = 1.0
+    joint_speed_fraction: float = 1.0  # of the URDF velocity limits, for free-space moves
+    approach_speed: float = 0.10  # m/s, Cartesian cap for pre-grasp -> grasp and the lift
+    lift_speed: float = 0.15
+    settle_tolerance_rad: float = 0.002  # joint error at which a move counts as arrived
+    settle_max_s: float = 0.5
+    gripper_force_n: float = 10.0  # 20 N let fingers sink into light objects
+    gripper_speed: float = 0.05  # m/s per finger
+    gripper_close_s: float = 1.0
+    gripper_open_s: float = 0.4
+    hold_s: float = 1.0
+    success_height: float = 0.10  # object's lowest point above the tray floor, after the hold
+    # A contact force above this between the robot and an object or the tray before the
+    # fingers close counts as a collision (a pad brushing an object's side stays under it).
+    collision_force_n: float = 2.0
+    release_s: float = 0.8  # after opening over the bin, for the object to fall in
+
+
+@dataclass(frozen=True)
+class CameraSettings:
+    """An Asus Xtion-like depth sensor: 640 x 480, 58 deg horizontal field of view."""
+
+    width: int = 640
+    height: int = 480
+    hfov_deg: float = 58.0
+    min_depth: float = 0.35
+    max_depth: float = 3.5
+
+
+@dataclass(frozen=True)
+class SensorSettings:
+    """The two static sensors at the waist and the wrist sensor's active trajectory."""
+
+    camera: CameraSettings = field(default_factory=CameraSettings)
+    # Static sensors at the robot's waist, one each side of the tray, looking at its centre.
+    static_positions: tuple[tuple[float, float, float], ...] = (
+        (0.20, 0.00, 0.05),
+        (0.20, -0.70, 0.05),
+    )
+    look_at_height: float = 0.03  # above the tray floor: the target of every sensor
+    crop_margin: float = 0.005  # inside the tray's walls
+    crop_height: float = 0.30  # above the tray floor
+    # Active: a straight 46 cm line along y, parallel to the tray's long side, ``standoff_x``
+    # behind the tray centre and ``height`` above the target: every frame 42-48 cm from it.
+    # (Lines 15 cm behind or beyond the centre left pybullet's IK 1-4 cm off the tilted poses.)
+    active_length: float = 0.46
+    active_standoff_x: float = 0.0
+    active_height: float = 0.42
+    active_frames: int = 12
+    tsdf_voxel_size: float = 0.003
+    tsdf_trunc_voxels: float = 4.0
+    tsdf_block_resolution: int = 8
+    tsdf_block_count: int = 8_000  # a 10-object tray uses ~2,300 blocks of 8^3 x 3 mm; 33 MB
+    tsdf_weight_threshold: float = 2.0  # frames a voxel must be seen in to be extracted
+    visibility_tolerance: float = 0.01  # a point is seen by a frame within this of its depth
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    physics: PhysicsSettings = field(default_factory=PhysicsSettings)
+    layout: LayoutSettings = field(default_factory=LayoutSettings)
+    pour: PourSettings = field(default_factory=PourSettings)
+    control: ControlSettings = field(default_factory=ControlSettings)
+    sensors: SensorSettings = field(default_factory=SensorSettings)
+    cache_dir: Path = field(default_factory=default_cache_dir)

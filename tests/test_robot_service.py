@@ -1,0 +1,127 @@
+"""The robot service on loopback: every RPC over gRPC and HTTP, the one-driver rule, bad plans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from graspd.client import RobotClient
+from graspd.rpc import GraspdError
+from graspd.v1 import joints_pb2, planning_pb2, robot_pb2
+from graspd.wire import decode_point_cloud
+from services.common.server import ServiceServer
+from services.robot.api import RobotCore, RobotSettings, robot_service
+from services.robot.scripted import topdown_grasp_on
+
+BRICK = "061_foam_brick"
+
+
+@pytest.fixture(scope="module")
+def served():
+    core = RobotCore(lease_s=60.0)
+    srv = ServiceServer(robot_service(core), RobotSettings(grpc_port=0, http_port=0))
+    srv.on_stop = core.close
+    srv.start(wait_ready=True)
+    yield srv, core
+    srv.stop(1.0)
+
+
+def _plan_msg(names, plan) -> planning_pb2.GraspPlan:
+    def js(q):
+        return joints_pb2.JointState(names=list(names), positions_rad=[float(v) for v in q])
+
+    return planning_pb2.GraspPlan(
+        pre_grasp=js(plan.pre_grasp_joints),
+        grasp_joints=js(plan.grasp_joints),
+        lift=js(plan.lift_joints),
+    )
+
+
+@pytest.mark.parametrize("transport", ["grpc", "http"])
+def test_every_rpc_and_a_scripted_grasp(served, transport):
+    srv, core = served
+    address = srv.grpc_address if transport == "grpc" else srv.http_url
+    with RobotClient(address, timeout_s=120) as robot:
+        reset = robot.reset(seed=0, object_names=[BRICK])
+        assert reset.session_id and [o.name for o in reset.objects] == [BRICK]
+        assert reset.objects[0].category == "box"
+        cap = robot.capture("passive")
+        cols = decode_point_cloud(cap.cloud.cloud)
+        assert len(cols["points"]) > 1000
+        assert set(np.unique(cols["camera_index"])) <= set(range(len(cap.cloud.viewpoints)))
+        assert len(cap.cloud.viewpoints) == 2
+        state = robot.state()
+        assert len(state.joint_state.positions_rad) == 7 and state.session_id == robot.session_id
+        png = robot.render(width_px=160, height_px=120)
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        plan = topdown_grasp_on(core.sim, reset.objects[0].id)
+        out = robot.execute(_plan_msg(state.joint_state.names, plan))
+        assert out.success, out
+        assert out.object_name == BRICK and list(out.removed_object_ids) == [reset.objects[0].id]
+        assert robot.state().objects == []
+        # Leave the robot free for the other tests.
+        core.session.last_used = -1e9
+
+
+def test_a_second_driver_is_refused(served):
+    srv, core = served
+    with RobotClient(srv.grpc_address) as first, RobotClient(srv.http_url) as second:
+        first.reset(seed=1, object_names=[BRICK])
+        with pytest.raises(GraspdError) as info:
+            second.reset(seed=2)
+        assert info.value.code == "FAILED_PRECONDITION" and info.value.http_status == 409
+        with pytest.raises(GraspdError) as info:
+            second.capture("passive")
+        assert info.value.code == "FAILED_PRECONDITION"
+        second.state()  # reading is allowed
+        first.capture("passive")  # the driver still drives
+        core.session.last_used = -1e9  # the lease runs out ...
+        second.reset(seed=2, object_names=[BRICK])  # ... and another may take over
+        with pytest.raises(GraspdError):
+            first.capture("passive")
+        core.session.last_used = -1e9
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        (lambda q: q[:6], "plan.grasp_joints.positions_rad"),
+        (lambda q: np.r_[q[:3], np.nan, q[4:]], "plan.grasp_joints.positions_rad[3]"),
+        (lambda q: np.r_[q[:1], 5.0, q[2:]], "plan.grasp_joints.positions_rad[1]"),
+    ],
+)
+def test_bad_plans_are_invalid_argument_and_change_nothing(served, change, field):
+    srv, core = served
+    with RobotClient(srv.grpc_address) as robot:
+        robot.reset(seed=0, object_names=[BRICK])
+        before = robot.state()
+        plan = topdown_grasp_on(core.sim, before.objects[0].id)
+        msg = _plan_msg(before.joint_state.names, plan)
+        del msg.grasp_joints.positions_rad[:]
+        msg.grasp_joints.positions_rad.extend(change(np.asarray(plan.grasp_joints)).tolist())
+        if len(msg.grasp_joints.positions_rad) != 7:
+            del msg.grasp_joints.names[:]
+        with pytest.raises(GraspdError) as info:
+            robot.execute(msg)
+        assert info.value.code == "INVALID_ARGUMENT"
+        assert info.value.field == field
+        after = robot.state()
+        assert [o.pose.position.x for o in after.objects] == [
+            o.pose.position.x for o in before.objects
+        ]
+        assert list(after.joint_state.positions_rad) == list(before.joint_state.positions_rad)
+        core.session.last_used = -1e9
+
+
+def test_unknown_object_name_and_mode(served):
+    srv, core = served
+    with RobotClient(srv.grpc_address) as robot:
+        with pytest.raises(GraspdError) as info:
+            robot.reset(seed=0, object_names=["no_such_object"])
+        assert info.value.code == "INVALID_ARGUMENT" and "object_names" in info.value.field
+        robot.reset(seed=0, object_names=[BRICK])
+        req = robot_pb2.CaptureRequest(session_id=robot.session_id, mode=7)
+        with pytest.raises(GraspdError) as info:
+            robot._call("Capture", req, robot_pb2.CaptureResponse)
+        assert info.value.field == "mode"
+        core.session.last_used = -1e9
