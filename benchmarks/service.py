@@ -22,8 +22,8 @@ import time
 
 import numpy as np
 
-from benchmarks.common import machine, percentiles, service_process
 from graspd.client import DetectionClient, GraspdError, build_detect_request
+from graspd.processes import machine, percentiles, service_process
 from services.detection.cloud_files import read_points
 
 
@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         "in_process_s": base,
     }
     flags = ["--max-concurrent", str(args.max_concurrent), "--representations", args.channels]
-    with service_process("detection", *flags) as (grpc_addr, http_url):
+    with service_process("detection", *flags) as (grpc_addr, http_url, _pid):
         for name, address in (("grpc", grpc_addr), ("http", http_url)):
             r = load(address, req, args.requests, args.concurrency)
             r["overhead_pct"] = 100.0 * (r["p50_s"] / base - 1.0) if r["p50_s"] else None

@@ -1,5 +1,6 @@
-"""Helpers the benchmarks share: the machine line, percentiles, a service started as a child
-process on free loopback ports."""
+"""Services as child processes on free loopback ports (the demo, the benchmarks and the
+end-to-end tests start them the same way), plus the machine line and percentiles the
+benchmarks print."""
 
 from __future__ import annotations
 
@@ -8,13 +9,15 @@ import platform
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from contextlib import contextmanager
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]  # the repository (services/ lives there)
 
 
 def machine() -> str:
@@ -50,12 +53,50 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+class ServiceProcess(NamedTuple):
+    grpc_address: str
+    http_url: str
+    pid: int
+
+
+def peak_rss_bytes(pid: int) -> int | None:
+    """The process's peak resident memory (VmHWM), or None where /proc cannot tell."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
+def rss_bytes(pid: int) -> int | None:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
 @contextmanager
-def service_process(name: str, *flags: str, ready_timeout_s: float = 120.0, env=None):
-    """Start `python -m services.<name>` on free loopback ports; yield (grpc, http_url)."""
+def service_process(
+    name: str,
+    *flags: str,
+    ready_timeout_s: float = 180.0,
+    env: dict[str, str] | None = None,
+    log_path: str | Path | None = None,
+    grpc_port: int | None = None,
+    http_port: int | None = None,
+):
+    """Start `python -m services.<name>` on loopback; once /readyz answers, yield a
+    ServiceProcess (grpc_address, http_url, pid); SIGTERM (drain) on exit. Its output goes to
+    ``log_path`` (or a temporary file), never to a pipe nobody reads."""
     import httpx
 
-    grpc_port, http_port = free_port(), free_port()
+    grpc_port = grpc_port or free_port()
+    http_port = http_port or free_port()
     cmd = [
         sys.executable,
         "-m",
@@ -68,32 +109,36 @@ def service_process(name: str, *flags: str, ready_timeout_s: float = 120.0, env=
         str(http_port),
         *flags,
     ]
+    log = open(log_path, "a+b") if log_path else tempfile.TemporaryFile()
     proc = subprocess.Popen(
-        cmd,
-        cwd=ROOT,
-        env={**os.environ, **(env or {})},
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
+        cmd, cwd=ROOT, env={**os.environ, **(env or {})}, stdout=log, stderr=subprocess.STDOUT
     )
     url = f"http://127.0.0.1:{http_port}"
+
+    def tail() -> str:
+        log.flush()
+        log.seek(0)
+        return log.read()[-3000:].decode(errors="replace")
+
     try:
         t0 = time.monotonic()
         while True:
             if proc.poll() is not None:
-                raise RuntimeError(f"{name} exited: {proc.stderr.read()[-2000:]}")
+                raise RuntimeError(f"{name} service exited ({proc.returncode}): {tail()}")
             try:
                 if httpx.get(url + "/readyz", timeout=1.0, trust_env=False).status_code == 200:
                     break
             except httpx.HTTPError:
                 pass
             if time.monotonic() - t0 > ready_timeout_s:
-                raise TimeoutError(f"{name} not ready after {ready_timeout_s} s")
+                raise TimeoutError(f"{name} not ready after {ready_timeout_s} s: {tail()}")
             time.sleep(0.1)
-        yield f"127.0.0.1:{grpc_port}", url
+        yield ServiceProcess(f"127.0.0.1:{grpc_port}", url, proc.pid)
     finally:
         proc.terminate()
         try:
             proc.wait(30)
         except subprocess.TimeoutExpired:
             proc.kill()
+            proc.wait()
+        log.close()

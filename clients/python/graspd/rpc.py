@@ -30,13 +30,16 @@ class GrpcTransport:
     def __init__(self, address: str, service_full_name: str, metadata=None) -> None:
         import grpc
 
-        self.channel = grpc.insecure_channel(
-            address,
-            options=[
-                ("grpc.max_receive_message_length", MAX_MESSAGE_BYTES),
-                ("grpc.max_send_message_length", MAX_MESSAGE_BYTES),
-            ],
-        )
+        options = [
+            ("grpc.max_receive_message_length", MAX_MESSAGE_BYTES),
+            ("grpc.max_send_message_length", MAX_MESSAGE_BYTES),
+        ]
+        if "," in address:
+            # Several replicas ("ipv4:127.0.0.1:P1,127.0.0.1:P2"): client-side round-robin.
+            options.append(("grpc.lb_policy_name", "round_robin"))
+            if not address.startswith("ipv4:"):
+                address = "ipv4:" + address
+        self.channel = grpc.insecure_channel(address, options=options)
         self.service = service_full_name
         self.metadata = metadata
         self._calls: dict[str, object] = {}
