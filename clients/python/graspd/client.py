@@ -19,9 +19,16 @@ import numpy as np
 from graspd import wire
 from graspd.grasps import GraspSet
 from graspd.rpc import GraspdError, ServiceClient
-from graspd.v1 import detection_pb2, geometry_pb2, hand_pb2, point_cloud_pb2
+from graspd.v1 import (
+    detection_pb2,
+    geometry_pb2,
+    hand_pb2,
+    planning_pb2,
+    point_cloud_pb2,
+    robot_pb2,
+)
 
-__all__ = ["DetectionClient", "GraspdError", "build_detect_request"]
+__all__ = ["DetectionClient", "GraspdError", "PlannerClient", "RobotClient", "build_detect_request"]
 
 REPRESENTATIONS = {
     "15": detection_pb2.IMAGE_REPRESENTATION_CHANNELS_15,
@@ -136,3 +143,62 @@ class DetectionClient(ServiceClient):
             "BatchDetectGrasps", batch, detection_pb2.BatchDetectGraspsResponse, timeout_s
         )
         return list(resp.responses)
+
+
+class PlannerClient(ServiceClient):
+    """A client of graspd.v1.PlannerService."""
+
+    service_full_name = "graspd.v1.PlannerService"
+    http_paths: ClassVar[dict[str, str]] = {"PlanGrasps": "/v1/plans:compute"}
+
+    def plan(self, request: planning_pb2.PlanGraspsRequest, timeout_s: float | None = None):
+        return self._call("PlanGrasps", request, planning_pb2.PlanGraspsResponse, timeout_s)
+
+
+class RobotClient(ServiceClient):
+    """A client of graspd.v1.RobotService; it keeps the session ResetScene opened."""
+
+    service_full_name = "graspd.v1.RobotService"
+    http_paths: ClassVar[dict[str, str]] = {
+        "ResetScene": "/v1/scene:reset",
+        "Capture": "/v1/scene:capture",
+        "ExecutePlan": "/v1/plans:execute",
+        "GetState": "/v1/state:get",
+        "Render": "/v1/scene:render",
+    }
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.session_id = ""
+
+    def reset(self, seed: int, object_names: Sequence[str] = (), timeout_s=None):
+        req = robot_pb2.ResetSceneRequest(
+            seed=seed, object_names=list(object_names), session_id=self.session_id
+        )
+        resp = self._call("ResetScene", req, robot_pb2.ResetSceneResponse, timeout_s)
+        self.session_id = resp.session_id
+        return resp
+
+    def capture(self, mode: str = "passive", noise_free: bool = False, timeout_s=None):
+        modes = {"passive": robot_pb2.CAPTURE_MODE_PASSIVE, "active": robot_pb2.CAPTURE_MODE_ACTIVE}
+        req = robot_pb2.CaptureRequest(
+            session_id=self.session_id, mode=modes[mode], noise_free=noise_free
+        )
+        return self._call("Capture", req, robot_pb2.CaptureResponse, timeout_s)
+
+    def execute(self, plan: planning_pb2.GraspPlan, timeout_s=None):
+        req = robot_pb2.ExecutePlanRequest(session_id=self.session_id, plan=plan)
+        return self._call("ExecutePlan", req, robot_pb2.ExecutePlanResponse, timeout_s)
+
+    def state(self, timeout_s=None):
+        return self._call(
+            "GetState", robot_pb2.GetStateRequest(), robot_pb2.GetStateResponse, timeout_s
+        )
+
+    def render(self, eye=None, target=None, width_px=640, height_px=480, timeout_s=None) -> bytes:
+        req = robot_pb2.RenderRequest(width_px=width_px, height_px=height_px)
+        if eye is not None:
+            req.eye.CopyFrom(wire.vector3(eye))
+        if target is not None:
+            req.target.CopyFrom(wire.vector3(target))
+        return self._call("Render", req, robot_pb2.RenderResponse, timeout_s).png

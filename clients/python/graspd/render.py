@@ -51,6 +51,7 @@ def render_grasps_png(
     depth_m: float = 0.06,
     size_px: tuple[int, int] = (1000, 750),
     title: str = "",
+    colors: list[str] | None = None,
 ) -> Path:
     import matplotlib
 
@@ -97,7 +98,8 @@ def render_grasps_png(
     for i in range(len(best) - 1, -1, -1):  # best drawn last, on top
         line, _ = project(gripper_outline(best.positions[i], best.rotations[i], opening, depth_m))
         score = float(np.clip(best.scores[i], 0.0, 1.0)) if np.isfinite(best.scores[i]) else 0.5
-        ax.plot(line[:, 0], line[:, 1], color=cmap(score), lw=4.0 if i == 0 else 1.8)
+        color = colors[i] if colors is not None else cmap(score)
+        ax.plot(line[:, 0], line[:, 1], color=color, lw=4.0 if i == 0 else 1.8)
     if len(best):
         centre, _ = project(best.positions)
         span = np.ptp(centre, axis=0).max() if len(best) > 1 else 0.1
