@@ -11,7 +11,7 @@ from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
 DESCRIPTOR: _descriptor.FileDescriptor
 
 class PlannerParams(_message.Message):
-    __slots__ = ("joint_limit_margin_rad", "min_width_m", "max_width_m", "pre_grasp_distance_m", "lift_height_m", "max_plans", "averaging_distance_m", "averaging_angle_rad", "weight_height", "weight_width", "weight_verticality", "weight_cspace_distance", "skip_cloud_collision")
+    __slots__ = ("joint_limit_margin_rad", "min_width_m", "max_width_m", "pre_grasp_distance_m", "lift_height_m", "max_plans", "averaging_distance_m", "averaging_angle_rad", "weight_height", "weight_width", "weight_verticality", "weight_cspace_distance")
     JOINT_LIMIT_MARGIN_RAD_FIELD_NUMBER: _ClassVar[int]
     MIN_WIDTH_M_FIELD_NUMBER: _ClassVar[int]
     MAX_WIDTH_M_FIELD_NUMBER: _ClassVar[int]
@@ -24,7 +24,6 @@ class PlannerParams(_message.Message):
     WEIGHT_WIDTH_FIELD_NUMBER: _ClassVar[int]
     WEIGHT_VERTICALITY_FIELD_NUMBER: _ClassVar[int]
     WEIGHT_CSPACE_DISTANCE_FIELD_NUMBER: _ClassVar[int]
-    SKIP_CLOUD_COLLISION_FIELD_NUMBER: _ClassVar[int]
     joint_limit_margin_rad: float
     min_width_m: float
     max_width_m: float
@@ -37,8 +36,7 @@ class PlannerParams(_message.Message):
     weight_width: float
     weight_verticality: float
     weight_cspace_distance: float
-    skip_cloud_collision: bool
-    def __init__(self, joint_limit_margin_rad: _Optional[float] = ..., min_width_m: _Optional[float] = ..., max_width_m: _Optional[float] = ..., pre_grasp_distance_m: _Optional[float] = ..., lift_height_m: _Optional[float] = ..., max_plans: _Optional[int] = ..., averaging_distance_m: _Optional[float] = ..., averaging_angle_rad: _Optional[float] = ..., weight_height: _Optional[float] = ..., weight_width: _Optional[float] = ..., weight_verticality: _Optional[float] = ..., weight_cspace_distance: _Optional[float] = ..., skip_cloud_collision: _Optional[bool] = ...) -> None: ...
+    def __init__(self, joint_limit_margin_rad: _Optional[float] = ..., min_width_m: _Optional[float] = ..., max_width_m: _Optional[float] = ..., pre_grasp_distance_m: _Optional[float] = ..., lift_height_m: _Optional[float] = ..., max_plans: _Optional[int] = ..., averaging_distance_m: _Optional[float] = ..., averaging_angle_rad: _Optional[float] = ..., weight_height: _Optional[float] = ..., weight_width: _Optional[float] = ..., weight_verticality: _Optional[float] = ..., weight_cspace_distance: _Optional[float] = ...) -> None: ...
 
 class PlanGraspsRequest(_message.Message):
     __slots__ = ("grasps", "cloud", "joint_state", "params")

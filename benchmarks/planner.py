@@ -1,0 +1,114 @@
+"""Planner benchmark: IK accuracy and speed, and plan time on a synthetic tray scene.
+
+    python -m benchmarks.planner [--ik-poses 10000] [--grasps 500] [--points 30000] --json
+
+IK: --ik-poses poses from forward kinematics of uniform random joint vectors within limits
+(seeded); a pose counts as solved when at least one returned solution reproduces it within
+1 mm and 0.5 degrees by forward kinematics. Errors are measured on every returned solution.
+The time is the median over --repeat runs of solving the first 1,000 poses (after a warm-up).
+
+Plan: plan_grasps for --grasps grasps on the boxes of a seeded synthetic tray scene of
+--points points (services/planner/scenes.py), median over --repeat runs after a warm-up.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from services.planner.ik import ArmIk, IkParams
+from services.planner.kinematics import pose_errors, tool_pose
+from services.planner.params import PlannerParams
+from services.planner.planning import plan_grasps
+from services.planner.robot_model import right_arm
+from services.planner.scenes import box_grasps, tray_scene
+
+Q_NOW = np.array([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0])
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="python -m benchmarks.planner",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--ik-poses", type=int, default=10_000)
+    p.add_argument("--free-samples", type=int, default=IkParams().free_samples)
+    p.add_argument("--grasps", type=int, default=500)
+    p.add_argument("--points", type=int, default=30_000)
+    p.add_argument("--boxes", type=int, default=12)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--repeat", type=int, default=5, help="timed runs (median reported)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    return p.parse_args(argv)
+
+
+def _median_seconds(fn, repeat: int) -> tuple[float, list[float]]:
+    fn()  # warm-up
+    runs = []
+    for _ in range(max(1, repeat)):
+        t = time.perf_counter()
+        fn()
+        runs.append(time.perf_counter() - t)
+    return statistics.median(runs), runs
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    arm = right_arm()
+    rng = np.random.default_rng(args.seed)
+    q = rng.uniform(arm.lower, arm.upper, (args.ik_poses, 7))
+    r, p = tool_pose(arm, q)
+    ik = ArmIk(arm, IkParams(free_samples=args.free_samples))
+    sol = ik.solve(r, p)
+    r_fk, p_fk = tool_pose(arm, sol.q)
+    pos_err, rot_err = pose_errors(r_fk, p_fk, r[sol.pose_index], p[sol.pose_index])
+    good = (pos_err <= 1e-3) & (rot_err <= np.deg2rad(0.5)) & arm.within_limits(sol.q)
+    solved = np.bincount(sol.pose_index[good], minlength=args.ik_poses) > 0
+    n_time = min(1000, args.ik_poses)
+    ik_s, ik_runs = _median_seconds(lambda: ik.solve(r[:n_time], p[:n_time]), args.repeat)
+
+    scene = tray_scene(args.points, args.boxes, seed=args.seed)
+    grasps = box_grasps(scene, args.grasps, seed=args.seed + 1)
+    params = PlannerParams()
+    result = plan_grasps(grasps, scene.points, Q_NOW, params)
+    plan_s, plan_runs = _median_seconds(
+        lambda: plan_grasps(grasps, scene.points, Q_NOW, params), args.repeat
+    )
+    stages = plan_grasps(grasps, scene.points, Q_NOW, params).seconds
+    out = {
+        "ik_poses": args.ik_poses,
+        "ik_free_samples": args.free_samples,
+        "ik_success_rate": float(solved.mean()),
+        "ik_max_position_error_m": float(pos_err.max()) if len(pos_err) else None,
+        "ik_max_rotation_error_rad": float(rot_err.max()) if len(rot_err) else None,
+        "ik_solutions_per_pose_median": float(np.median(sol.counts())),
+        "ik_seconds_per_1000_poses": ik_s * 1000.0 / n_time,
+        "ik_runs_s": ik_runs,
+        "plan_grasps": args.grasps,
+        "plan_cloud_points": len(scene.points),
+        "plan_seconds": plan_s,
+        "plan_runs_s": plan_runs,
+        "plan_stage_seconds": stages,
+        "plans": len(result.plans),
+        "pruned": result.pruned,
+        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python "
+        f"{platform.python_version()}",
+    }
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k}: {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

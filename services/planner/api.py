@@ -1,0 +1,199 @@
+"""The planner service's transports: graspd.v1.PlannerService over gRPC and HTTP.
+
+The planner core (planning.py) is CPU-bound numpy; calls run one at a time under a lock (a
+plan takes a fraction of a second and already uses the cores numpy gives it).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import replace
+
+import numpy as np
+from pydantic_settings import SettingsConfigDict
+
+from graspd import wire
+from graspd.v1 import grasp_pb2, joints_pb2, planning_pb2
+from services.common.deadline import Deadline
+from services.common.errors import DeadlineExceededError, InvalidArgumentError
+from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
+from services.common.transforms import quaternions_from_rotations
+from services.planner.inputs import GraspBatch
+from services.planner.params import PlannerParams, UtilityWeights
+from services.planner.planning import Planner, PlanResult
+from services.planner.robot_model import joint_names
+
+FULL_NAME = planning_pb2.DESCRIPTOR.services_by_name["PlannerService"].full_name
+DEFAULT_MAX_PLANS = 10
+
+
+class PlannerSettings(ServerSettings):
+    model_config = SettingsConfigDict(env_prefix="GRASPD_PLANNER_", extra="ignore")
+
+    grpc_port: int = 50052
+    http_port: int = 8052
+    grpc_workers: int = 4
+    max_grasps: int = 20_000
+    max_points: int = 2_000_000
+
+
+def _params(msg: planning_pb2.PlannerParams) -> tuple[PlannerParams, int]:
+    simple = {
+        "joint_limit_margin_rad": "joint_limit_margin",
+        "min_width_m": "min_width",
+        "max_width_m": "max_width",
+        "pre_grasp_distance_m": "pregrasp_distance",
+        "lift_height_m": "lift_distance",
+        "averaging_distance_m": "average_distance",
+        "averaging_angle_rad": "average_angle",
+    }
+    weights = {
+        "weight_height": "height",
+        "weight_width": "width",
+        "weight_verticality": "approach",
+        "weight_cspace_distance": "cspace",
+    }
+    kwargs = {core: getattr(msg, f) for f, core in simple.items() if msg.HasField(f)}
+    wkw = {core: getattr(msg, f) for f, core in weights.items() if msg.HasField(f)}
+    try:
+        params = PlannerParams(**kwargs)
+        if wkw:
+            params = replace(params, utility=UtilityWeights(**wkw))
+    except InvalidArgumentError as exc:
+        back = {
+            **{c: f for f, c in simple.items()},
+            **{f"utility.{c}": f for f, c in weights.items()},
+        }
+        raise InvalidArgumentError(f"params.{back.get(exc.field, exc.field)}", exc.problem) from exc
+    max_plans = msg.max_plans if msg.HasField("max_plans") and msg.max_plans else DEFAULT_MAX_PLANS
+    return params, max_plans
+
+
+def _rename(field: str) -> str:
+    """Core field names -> request paths (grasps[i].orientation -> grasps[i].pose.orientation)."""
+    for core, proto in ((".orientation", ".pose.orientation"), (".position", ".pose.position")):
+        if field.startswith("grasps") and field.endswith(core):
+            return field[: -len(core)] + proto
+    return {"joint_state": "joint_state.positions_rad", "cloud_points": "cloud.data"}.get(
+        field, field
+    )
+
+
+class PlannerCore:
+    def __init__(self, max_grasps: int, max_points: int) -> None:
+        self.planner: Planner | None = None
+        self.names = joint_names()
+        self.max_grasps = max_grasps
+        self.max_points = max_points
+        self.lock = threading.Lock()
+
+    def load(self) -> None:
+        self.planner = Planner()
+
+    def _joints(self, js: joints_pb2.JointState) -> np.ndarray:
+        q = np.asarray(js.positions_rad, dtype=np.float64)
+        if js.names:
+            names = list(js.names)
+            if sorted(names) != sorted(self.names) or len(names) != len(q):
+                raise InvalidArgumentError(
+                    "joint_state.names", f"must name {list(self.names)} once each, got {names}"
+                )
+            q = q[[names.index(n) for n in self.names]]
+        return q
+
+    def plan(self, msg: planning_pb2.PlanGraspsRequest, deadline: Deadline):
+        from services.common.errors import ResourceExhaustedError
+
+        if len(msg.grasps) > self.max_grasps:
+            raise ResourceExhaustedError(
+                "grasps",
+                f"{len(msg.grasps)} grasps exceed this server's limit of {self.max_grasps}",
+            )
+        params, max_plans = _params(msg.params)
+        gs = list(msg.grasps)
+        if msg.HasField("cloud") and msg.cloud.data:
+            cloud = wire.decode_point_cloud(msg.cloud, "cloud", self.max_points)["points"]
+        else:
+            cloud = np.zeros((0, 3))
+        q = self._joints(msg.joint_state)
+        try:
+            batch = GraspBatch.from_quaternions(
+                wire.vectors_from(g.pose.position for g in gs),
+                np.array([wire.quaternion_from(g.pose.orientation) for g in gs]).reshape(-1, 4),
+                np.array([g.width_m for g in gs], dtype=np.float64),
+                np.array([g.score for g in gs], dtype=np.float64),
+            )
+            left = deadline.remaining()
+            if not self.lock.acquire(timeout=-1 if left is None else max(0.0, left)):
+                raise DeadlineExceededError("deadline exceeded waiting for the planner")
+            try:
+                t0 = time.perf_counter()
+                result = self.planner.plan(batch, cloud, q, params)
+                seconds = time.perf_counter() - t0
+            finally:
+                self.lock.release()
+        except InvalidArgumentError as exc:
+            raise type(exc)(_rename(exc.field), exc.problem) from exc
+        deadline.check("planning")
+        return self._encode(result, max_plans, seconds)
+
+    def _encode(self, result: PlanResult, max_plans: int, seconds: float):
+        def js(v: np.ndarray) -> joints_pb2.JointState:
+            return joints_pb2.JointState(names=list(self.names), positions_rad=v.tolist())
+
+        plans = result.plans[:max_plans]
+        quats = quaternions_from_rotations(np.array([p.rotation for p in plans]).reshape(-1, 3, 3))
+        tool_q = quaternions_from_rotations(
+            np.array([p.tool_rotation for p in plans]).reshape(-1, 3, 3)
+        )
+        return planning_pb2.PlanGraspsResponse(
+            plans=[
+                planning_pb2.GraspPlan(
+                    grasp_index=p.grasp_index,
+                    grasp=grasp_pb2.Grasp(
+                        pose=wire.pose(p.position, quats[i]),
+                        width_m=p.width,
+                        score=0.0 if np.isnan(p.score) else p.score,
+                    ),
+                    pre_grasp=js(p.pregrasp),
+                    grasp_joints=js(p.grasp),
+                    lift=js(p.lift),
+                    utility=p.utility,
+                    terms=planning_pb2.UtilityTerms(
+                        height_m=p.terms["height"],
+                        width_m=p.terms["width"],
+                        approach_angle_rad=p.terms["approach_angle"],
+                        cspace_distance_rad=p.terms["cspace_distance"],
+                    ),
+                    gripper_pose=wire.pose(p.tool_position, tool_q[i]),
+                )
+                for i, p in enumerate(plans)
+            ],
+            pruned=planning_pb2.PruneCounts(**{k: int(v) for k, v in result.pruned.items()}),
+            seconds=seconds,
+        )
+
+
+def planner_service(core: PlannerCore) -> ServiceDef:
+    return ServiceDef(
+        full_name=FULL_NAME,
+        short_name="planner",
+        description="Baxter grasp planning: IK, collision pruning, filters, averaging, utility.",
+        startup=core.load,
+        methods=[
+            Method(
+                "PlanGrasps",
+                planning_pb2.PlanGraspsRequest,
+                planning_pb2.PlanGraspsResponse,
+                core.plan,
+                "/v1/plans:compute",
+                summary="Ranked, collision-free joint-space plans for detected grasps",
+            )
+        ],
+    )
+
+
+def build_server(settings: PlannerSettings) -> ServiceServer:
+    core = PlannerCore(settings.max_grasps, settings.max_points)
+    return ServiceServer(planner_service(core), settings)

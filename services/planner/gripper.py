@@ -1,0 +1,81 @@
+"""From a GPD grasp to the pose of Baxter's ``right_gripper`` link: the one place that says how.
+
+GPD's hand frame (detection service): column 0 = approach a, 1 = binormal b (closing), 2 = hand
+axis c = a x b; position = centre of the hand base; its fingers reach from the base to
+``GPD_HAND_DEPTH`` (6 cm) along a, and the object lies between them.
+
+Baxter's ``right_gripper`` frame (URDF, electric gripper): z = approach (the fingers point
+along +z), y = the finger joints' axis (closing direction), x = y x z. Its origin is level with
+the fingertip links; the pads (cylinders, 8 mm radius, 37 mm long along z) are centred
+``PAD_CENTRE_Z`` = -15 mm from it and end 3.5 mm past it, at y = +-(open gap / 2 + 8 mm).
+
+The mapping: rotation R_tool = [-c, b, a] (so y_tool = b closes like GPD's fingers and
+z_tool = a approaches like GPD's hand), position p_tool = p_base + (pad_depth - PAD_CENTRE_Z)
+a, which puts the centre of Baxter's pads ``pad_depth`` along the approach from GPD's hand
+base. Default pad_depth = 3 cm = the middle of GPD's 6 cm closing region: Baxter's pads are
+shorter (3.7 cm) than GPD's fingers, and centring them covers the middle 62 % of the region
+GPD judged, so the pads close on the object whether it fills the region near the base (hand
+pushed until its palm touched) or near the fingertips (pushed until the tips touched
+something below), and the pad ends stop 1.15 cm short of where GPD's fingertips were (which
+is where a top-down GPD hand touches the tray floor).
+
+The gripper is symmetric under a half turn about its approach axis, so [c, -b, a] is the same
+grasp; since the tool lies on the w2 axis that is the same arm configuration with right_w2
+turned by pi, which planning.py adds as an alternative solution (no second IK).
+
+Pre-grasp: the tool moved back along the approach by ``pregrasp_distance``. Lift: the grasp
+moved up along the base frame's +z by ``lift_distance``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+GPD_HAND_DEPTH = 0.06  # metres, GPD's finger length (hand.depth of the detection service)
+PAD_CENTRE_Z = -0.015  # pad cylinder centre in the fingertip/tool frame (URDF)
+PAD_RADIUS = 0.008
+PAD_LENGTH = 0.037
+
+
+def tool_rotations(grasp_rotations: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) GPD hand rotations [a, b, c] -> right_gripper rotations [-c, b, a]."""
+    r = np.asarray(grasp_rotations, dtype=np.float64)
+    return np.stack([-r[..., :, 2], r[..., :, 1], r[..., :, 0]], axis=-1)
+
+
+def tool_positions(
+    grasp_positions: np.ndarray, grasp_rotations: np.ndarray, pad_depth: float
+) -> np.ndarray:
+    """(N, 3) GPD hand-base centres -> right_gripper origins (see the module docstring)."""
+    a = np.asarray(grasp_rotations)[..., :, 0]
+    return np.asarray(grasp_positions) + (pad_depth - PAD_CENTRE_Z) * a
+
+
+def pregrasp_positions(tool_pos: np.ndarray, tool_rot: np.ndarray, distance: float) -> np.ndarray:
+    """Tool origins ``distance`` back along the approach (tool z)."""
+    return tool_pos - distance * tool_rot[..., :, 2]
+
+
+def lift_positions(tool_pos: np.ndarray, distance: float) -> np.ndarray:
+    """Tool origins raised by ``distance`` along the base frame's +z."""
+    return tool_pos + np.array([0.0, 0.0, distance])
+
+
+def closing_region(
+    open_gap: float, cube_half: float, palm_z: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Box (lo, hi) in the tool frame whose cloud points are the object the fingers close on.
+
+    A voxel whose centre lies between the open pads' inner faces (|y| < open_gap / 2), from
+    the palm (the knuckles' top face, ``palm_z``) to ``cube_half`` past the pad ends along z
+    and within ``cube_half`` of the pads and finger bars across (|x| < 8 mm + cube_half), is
+    left out of the obstacles for that grasp. Why: those are the points the fingers are meant
+    to close on, and the paper's 2 cm cubes would otherwise make every object wider than
+    open_gap - 2 cm (5.4 cm here) collide with its own gripper; GPD already checked that its
+    fingers clear them. Voxels beside the pads (|y| >= open_gap / 2), behind the palm or beyond
+    the pads' reach stay obstacles: a neighbouring object touching a finger still collides.
+    """
+    half_x = PAD_RADIUS + cube_half
+    lo = np.array([-half_x, -0.5 * open_gap, palm_z])
+    hi = np.array([half_x, 0.5 * open_gap, PAD_CENTRE_Z + 0.5 * PAD_LENGTH + cube_half])
+    return lo, hi

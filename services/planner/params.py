@@ -1,0 +1,187 @@
+"""Planner parameters, with their sources and units. All lengths in metres, angles in radians."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from services.common.errors import InvalidArgumentError
+from services.common.validation import positive, positive_int
+from services.planner.ik import IkParams
+
+
+def _non_negative(value: float, name: str) -> float:
+    v = float(value)
+    if not np.isfinite(v) or v < 0.0:
+        raise InvalidArgumentError(name, f"must be a non-negative finite number, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box in the base frame: centre (x, y, z) and full size (dx, dy, dz)."""
+
+    centre: tuple[float, float, float]
+    size: tuple[float, float, float]
+
+    @property
+    def lo(self) -> np.ndarray:
+        return np.asarray(self.centre, float) - 0.5 * np.asarray(self.size, float)
+
+    @property
+    def hi(self) -> np.ndarray:
+        return np.asarray(self.centre, float) + 0.5 * np.asarray(self.size, float)
+
+
+@dataclass(frozen=True)
+class SceneParams:
+    """Table and tray (SIMULATION.md's placement). The tray's 40 cm side runs along y."""
+
+    table_top_z: float = -0.25
+    # The table's extent only matters near the arm; its front edge stays at x >= 0.30
+    # (SIMULATION.md: the pedestal's hull reaches x 0.27 below the table top).
+    table_x: tuple[float, float] = (0.30, 1.30)
+    table_y: tuple[float, float] = (-0.90, 0.90)
+    table_thickness: float = 0.05
+    tray_centre_xy: tuple[float, float] = (0.60, -0.35)
+    tray_size_xy: tuple[float, float] = (0.30, 0.40)
+    tray_floor: float = 0.01
+    tray_wall_height: float = 0.05  # above the table top
+    tray_wall_thickness: float = 0.01
+    include_tray: bool = True
+
+    def boxes(self) -> list[tuple[str, Box]]:
+        top = self.table_top_z
+        out = [
+            (
+                "table",
+                Box(
+                    (
+                        0.5 * sum(self.table_x),
+                        0.5 * sum(self.table_y),
+                        top - 0.5 * self.table_thickness,
+                    ),
+                    (
+                        self.table_x[1] - self.table_x[0],
+                        self.table_y[1] - self.table_y[0],
+                        self.table_thickness,
+                    ),
+                ),
+            )
+        ]
+        if not self.include_tray:
+            return out
+        cx, cy = self.tray_centre_xy
+        sx, sy = self.tray_size_xy
+        t, h = self.tray_wall_thickness, self.tray_wall_height
+        out.append(
+            ("tray_floor", Box((cx, cy, top + 0.5 * self.tray_floor), (sx, sy, self.tray_floor)))
+        )
+        wz = top + 0.5 * h
+        out += [
+            ("tray_wall_x-", Box((cx - 0.5 * sx + 0.5 * t, cy, wz), (t, sy, h))),
+            ("tray_wall_x+", Box((cx + 0.5 * sx - 0.5 * t, cy, wz), (t, sy, h))),
+            ("tray_wall_y-", Box((cx, cy - 0.5 * sy + 0.5 * t, wz), (sx, t, h))),
+            ("tray_wall_y+", Box((cx, cy + 0.5 * sy - 0.5 * t, wz), (sx, t, h))),
+        ]
+        return out
+
+    def __post_init__(self) -> None:
+        for name in ("table_thickness", "tray_floor", "tray_wall_height", "tray_wall_thickness"):
+            positive(getattr(self, name), f"scene.{name}")
+        for name in ("table_x", "table_y"):
+            a, b = getattr(self, name)
+            if not (np.isfinite(a) and np.isfinite(b) and a < b):
+                raise InvalidArgumentError(f"scene.{name}", f"must be (low, high), got {(a, b)}")
+        for v in self.tray_size_xy:
+            positive(v, "scene.tray_size_xy")
+
+
+@dataclass(frozen=True)
+class UtilityWeights:
+    """utility = height * z + ... (see utility.py): each weight is per unit of its term.
+
+    Defaults make 10 cm of height, a top-down instead of a 36-degree tilt (0.63 rad), 2 cm of
+    width off the preferred, and 6 rad of joint travel roughly equal (1.0 each): the paper
+    found grasping the highest object from the top works best, and shorter travel is a tie-
+    breaker.
+    """
+
+    height: float = 10.0  # per metre of grasp height (base z)
+    width: float = 50.0  # per metre of |width - preferred_width|
+    approach: float = 1.6  # per radian between the approach and straight down
+    cspace: float = 0.17  # per radian of joint-space distance
+    preferred_width: float = 0.05  # the middle of the 3-7 cm range
+
+    def __post_init__(self) -> None:
+        for name in ("height", "width", "approach", "cspace", "preferred_width"):
+            _non_negative(getattr(self, name), f"utility.{name}")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    # Grasp -> gripper (gripper.py): pads centred this far along the approach from GPD's hand
+    # base (the middle of GPD's 6 cm closing region).
+    pad_depth: float = 0.03
+    pregrasp_distance: float = 0.10
+    lift_distance: float = 0.15
+    # Paper (section V-D): grasps needing a width outside 3-7 cm are pruned.
+    min_width: float = 0.03
+    max_width: float = 0.07
+    # Paper: "prune grasps that are very close to the joint limits". 0.05 rad (2.9 degrees)
+    # on every joint of the grasp configuration.
+    joint_limit_margin: float = 0.05
+    # The paper's obstacle model: 2 cm cubes on a 2 cm voxelized cloud.
+    voxel_size: float = 0.02
+    # Added to every robot sphere against the cloud, the scene boxes and the body.
+    collision_margin: float = 0.0
+    # Wide finger slot (SIMULATION.md): both finger origins 12.75 mm further out.
+    finger_slot_offset: float = 0.01275
+    # Straight approach from the pre-grasp: the gripper is tested every approach_step along it,
+    # the arm at approach_arm_samples evenly spaced poses (pre-grasp ... grasp).
+    approach_step: float = 0.01
+    approach_arm_samples: int = 3
+    # A joint may move at most this much between consecutive approach samples (a jump means
+    # the branch went through a singularity, not a straight line).
+    max_joint_step: float = 0.5
+    # Per grasp, the IK solutions nearest the reference configuration first: this many are
+    # followed to the pre-grasp and lift (an IK solve per sample, cheap), and of those that
+    # make it this many are tested for collisions.
+    max_follow_solutions: int = 16
+    max_solutions_per_grasp: int = 4
+    # Averaging (paper: "the average position of all other grasps that are similar in
+    # position and orientation"): neighbours within this distance of the grasp position and
+    # this angle between approach vectors and between hand axes (either sign: the gripper is
+    # symmetric).
+    average_distance: float = 0.02
+    average_angle: float = float(np.deg2rad(20.0))
+    average: bool = True
+    # The c-space distance of the utility is measured from this configuration (paper: a fixed
+    # nominal one); None: from the current joint state.
+    nominal_joints: tuple[float, ...] | None = None
+    scene: SceneParams = field(default_factory=SceneParams)
+    utility: UtilityWeights = field(default_factory=UtilityWeights)
+    ik: IkParams = field(default_factory=IkParams)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "pad_depth",
+            "pregrasp_distance",
+            "lift_distance",
+            "joint_limit_margin",
+            "collision_margin",
+            "finger_slot_offset",
+            "average_distance",
+            "average_angle",
+        ):
+            _non_negative(getattr(self, name), name)
+        for name in ("min_width", "max_width", "voxel_size", "approach_step", "max_joint_step"):
+            positive(getattr(self, name), name)
+        if self.min_width > self.max_width:
+            raise InvalidArgumentError("min_width", "must not exceed max_width")
+        positive_int(self.approach_arm_samples, "approach_arm_samples")
+        positive_int(self.max_solutions_per_grasp, "max_solutions_per_grasp")
+        positive_int(self.max_follow_solutions, "max_follow_solutions")
+        if self.nominal_joints is not None and len(self.nominal_joints) != 7:
+            raise InvalidArgumentError("nominal_joints", "must hold 7 joint positions")

@@ -1,0 +1,61 @@
+"""The paper's utility (section V-D): high grasps, from the top, of a comfortable width, close
+to the nominal arm configuration.
+
+    utility = w_height * height
+              - w_width * |width - preferred_width|
+              - w_approach * approach_angle
+              - w_cspace * cspace_distance
+
+height: base-frame z (m) of the point between the pads; width: the grasp's required width
+(m); approach_angle: angle (rad) between the approach vector and straight down (0 = top-down,
+pi/2 = from the side); cspace_distance: Euclidean norm (rad) of the joint-space move from the
+reference configuration to the grasp configuration. Weights: params.UtilityWeights. The paper
+names the four inputs but not the formula; this linear form keeps each term's share readable
+(every plan reports its terms).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from services.planner.params import UtilityWeights
+
+TERMS = ("height", "width", "approach_angle", "cspace_distance")
+
+
+@dataclass(frozen=True)
+class UtilityTerms:
+    height: np.ndarray  # (N,) metres
+    width: np.ndarray  # (N,) metres (the grasp's required width)
+    approach_angle: np.ndarray  # (N,) radians from straight down
+    cspace_distance: np.ndarray  # (N,) radians
+
+    def utility(self, w: UtilityWeights) -> np.ndarray:
+        return (
+            w.height * self.height
+            - w.width * np.abs(self.width - w.preferred_width)
+            - w.approach * self.approach_angle
+            - w.cspace * self.cspace_distance
+        )
+
+
+def approach_angles(approaches: np.ndarray) -> np.ndarray:
+    """(N, 3) unit approach vectors -> angle to the base's -z axis (radians)."""
+    return np.arccos(np.clip(-np.asarray(approaches)[:, 2], -1.0, 1.0))
+
+
+def utility_terms(
+    centres: np.ndarray,
+    approaches: np.ndarray,
+    widths: np.ndarray,
+    q_grasp: np.ndarray,
+    q_reference: np.ndarray,
+) -> UtilityTerms:
+    return UtilityTerms(
+        np.asarray(centres)[:, 2].copy(),
+        np.asarray(widths, dtype=np.float64).copy(),
+        approach_angles(approaches),
+        np.linalg.norm(np.asarray(q_grasp) - np.asarray(q_reference), axis=1),
+    )

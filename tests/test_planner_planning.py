@@ -1,0 +1,241 @@
+"""plan_grasps on synthetic scenes whose right answers are known."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from services.common.errors import InvalidArgumentError
+from services.planner.averaging import averaged_positions
+from services.planner.inputs import GraspBatch
+from services.planner.params import PlannerParams, UtilityWeights
+from services.planner.planning import plan_grasps
+from services.planner.scenes import box_grasps, hand_rotation, tray_scene
+from services.planner.utility import UtilityTerms
+
+Q_NOW = np.array([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0])
+DOWN = np.array([0.0, 0.0, -1.0])
+
+
+def top_down(centre, width=0.05, binormal=(0.0, 1.0, 0.0), pad_depth=0.03) -> GraspBatch:
+    rot = hand_rotation(DOWN, np.array(binormal))
+    pos = np.asarray(centre, float) - pad_depth * rot[:, 0]
+    return GraspBatch(pos[None], rot[None], np.array([width]))
+
+
+def block(centre, size, step=0.01) -> np.ndarray:
+    axes = [np.arange(-s / 2, s / 2 + 1e-9, step) for s in size]
+    g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    return g + np.asarray(centre)
+
+
+def test_a_free_top_down_grasp_is_planned():
+    grasps = top_down([0.6, -0.35, -0.15])
+    result = plan_grasps(grasps, np.zeros((0, 3)), Q_NOW)
+    assert len(result.plans) == 1, result.pruned
+    plan = result.plans[0]
+    for q in (plan.pregrasp, plan.grasp, plan.lift):
+        assert q.shape == (7,)
+    assert plan.terms["approach_angle"] == pytest.approx(0.0, abs=1e-9)
+    # the pre-grasp is above the grasp, the lift higher still
+    from services.planner.kinematics import tool_pose
+    from services.planner.robot_model import right_arm
+
+    _, p = tool_pose(right_arm(), np.stack([plan.pregrasp, plan.grasp, plan.lift]))
+    assert p[0, 2] == pytest.approx(p[1, 2] + 0.10, abs=1e-3)
+    assert p[2, 2] == pytest.approx(p[1, 2] + 0.15, abs=1e-3)
+    assert np.allclose(p[1], plan.tool_position, atol=1e-3)
+
+
+def test_a_grasp_inside_an_obstacle_is_pruned_for_collision():
+    centre = [0.6, -0.35, -0.15]
+    grasps = top_down(centre)
+    cloud = block(centre, (0.2, 0.2, 0.3))
+    result = plan_grasps(grasps, cloud, Q_NOW)
+    assert result.plans == []
+    assert result.pruned["collision"] == 1
+
+
+def test_the_object_between_the_fingers_does_not_collide():
+    centre = np.array([0.6, -0.35, -0.15])
+    # a box 9 cm along x, 6 cm along y and 8 cm tall, its top 1.5 cm above the pads' centre
+    cloud = block(centre - [0.0, 0.0, 0.025], (0.09, 0.06, 0.08), step=0.005)
+    across_y = top_down(centre, width=0.06, binormal=(0.0, 1.0, 0.0))
+    result = plan_grasps(across_y, cloud, Q_NOW)
+    assert len(result.plans) == 1, result.pruned
+    # closing across its 9 cm side instead, the pads land on the box
+    across_x = top_down(centre, width=0.06, binormal=(1.0, 0.0, 0.0))
+    assert plan_grasps(across_x, cloud, Q_NOW).pruned["collision"] == 1
+
+
+def test_the_tray_floor_prunes_a_grasp_too_low():
+    floor_z = -0.24
+    grasps = top_down([0.6, -0.35, floor_z + 0.01])  # pad centres 1 cm above the floor
+    assert plan_grasps(grasps, np.zeros((0, 3)), Q_NOW).pruned["collision"] == 1
+
+
+def test_width_filter():
+    rot = hand_rotation(DOWN, np.array([0.0, 1.0, 0.0]))
+    pos = np.array([[0.6, -0.35, -0.12]] * 4)
+    widths = np.array([0.02, 0.05, 0.071, 0.03])
+    result = plan_grasps(
+        GraspBatch(pos, np.repeat(rot[None], 4, 0), widths), np.zeros((0, 3)), Q_NOW
+    )
+    assert result.pruned["width"] == 2
+    assert sorted(p.grasp_index for p in result.plans) == [1, 3]
+    wide = PlannerParams(max_width=0.08)
+    assert (
+        plan_grasps(
+            GraspBatch(pos, np.repeat(rot[None], 4, 0), widths), np.zeros((0, 3)), Q_NOW, wide
+        ).pruned["width"]
+        == 1
+    )
+
+
+def test_joint_limit_margin():
+    grasps = top_down([0.6, -0.35, -0.15])
+    assert plan_grasps(grasps, np.zeros((0, 3)), Q_NOW).plans
+    # right_e1's range is 2.668 rad: no configuration keeps 1.4 rad from both of its limits
+    result = plan_grasps(grasps, np.zeros((0, 3)), Q_NOW, PlannerParams(joint_limit_margin=1.4))
+    assert result.plans == [] and result.pruned["joint_limits"] == 1
+    # every returned configuration keeps the margin
+    margin = 0.2
+    from services.planner.robot_model import right_arm
+
+    arm = right_arm()
+    for p in plan_grasps(
+        grasps, np.zeros((0, 3)), Q_NOW, PlannerParams(joint_limit_margin=margin)
+    ).plans:
+        assert arm.within_limits(p.grasp, margin - 1e-9)
+
+
+def test_unreachable_grasp_is_no_ik():
+    result = plan_grasps(top_down([2.5, 0.0, 0.0]), np.zeros((0, 3)), Q_NOW)
+    assert result.pruned["no_ik"] == 1
+
+
+def test_top_down_ranks_above_side_when_other_terms_are_equal():
+    w = UtilityWeights()
+    terms = UtilityTerms(
+        height=np.array([0.0, 0.0]),
+        width=np.array([0.05, 0.05]),
+        approach_angle=np.array([0.0, np.pi / 2]),
+        cspace_distance=np.array([1.0, 1.0]),
+    )
+    u = terms.utility(w)
+    assert u[0] > u[1]
+    # through the planner: a top-down and a 40-degree tilted grasp at the same point, with
+    # the c-space term switched off so only the approach angle differs
+    centre = np.array([0.6, -0.35, -0.12])
+    tilt = np.deg2rad(40.0)
+    tilted = hand_rotation(np.array([np.sin(tilt), 0.0, -np.cos(tilt)]), np.array([0.0, 1.0, 0.0]))
+    down = hand_rotation(DOWN, np.array([0.0, 1.0, 0.0]))
+    rots = np.stack([tilted, down])
+    pos = centre - 0.03 * rots[:, :, 0]
+    params = PlannerParams(utility=UtilityWeights(cspace=0.0), average=False)
+    result = plan_grasps(
+        GraspBatch(pos, rots, np.array([0.05, 0.05])), np.zeros((0, 3)), Q_NOW, params
+    )
+    assert [p.grasp_index for p in result.plans] == [1, 0]
+    assert result.plans[0].terms["height"] == pytest.approx(result.plans[1].terms["height"])
+
+
+def test_higher_grasps_rank_first():
+    rot = hand_rotation(DOWN, np.array([0.0, 1.0, 0.0]))
+    pos = np.array([[0.6, -0.35, -0.15], [0.6, -0.30, -0.05]]) - 0.03 * rot[:, 0]
+    params = PlannerParams(utility=UtilityWeights(cspace=0.0), average=False)
+    result = plan_grasps(
+        GraspBatch(pos, np.stack([rot, rot]), np.array([0.05, 0.05])),
+        np.zeros((0, 3)),
+        Q_NOW,
+        params,
+    )
+    assert [p.grasp_index for p in result.plans] == [1, 0]
+
+
+def test_averaging_on_a_synthetic_cluster():
+    rng = np.random.default_rng(0)
+    rot = hand_rotation(DOWN, np.array([0.0, 1.0, 0.0]))
+    centre = np.array([0.6, -0.35, -0.12])
+    cluster = centre + rng.normal(0.0, 0.003, (6, 3))
+    far = centre + np.array([0.1, 0.0, 0.0])
+    turned = hand_rotation(np.array([np.sin(0.8), 0.0, -np.cos(0.8)]), np.array([0.0, 1.0, 0.0]))
+    positions = np.vstack([cluster, far, centre])
+    rotations = np.stack([rot] * 7 + [turned])
+    mean, count = averaged_positions(positions, rotations, 0.02, np.deg2rad(20.0))
+    assert np.allclose(mean[:6], cluster.mean(axis=0))
+    assert count[:6].tolist() == [6] * 6
+    assert np.allclose(mean[6], far) and count[6] == 1  # too far
+    assert np.allclose(mean[7], centre) and count[7] == 1  # too different an approach
+    # through the planner
+    grasps = GraspBatch(positions[:7], rotations[:7], np.full(7, 0.05))
+    result = plan_grasps(grasps, np.zeros((0, 3)), Q_NOW)
+    clustered = [p for p in result.plans if p.grasp_index < 6]
+    assert len(clustered) == 6
+    for p in clustered:
+        assert p.averaged and p.neighbours == 6
+        assert np.allclose(p.position, cluster.mean(axis=0))
+
+
+def test_synthetic_tray_scene_plans_and_counts_add_up():
+    scene = tray_scene(5000, 6, seed=0)
+    grasps = box_grasps(scene, 60, seed=1)
+    result = plan_grasps(grasps, scene.points, Q_NOW)
+    assert sum(result.pruned.values()) + len(result.plans) == len(grasps)
+    assert len(result.plans) > 0
+    utilities = [p.utility for p in result.plans]
+    assert utilities == sorted(utilities, reverse=True)
+    again = plan_grasps(grasps, scene.points, Q_NOW)
+    assert [p.grasp_index for p in again.plans] == [p.grasp_index for p in result.plans]
+
+
+def test_empty_grasp_list_is_an_empty_plan():
+    result = plan_grasps(GraspBatch.empty(), np.zeros((10, 3)), Q_NOW)
+    assert result.plans == [] and result.num_grasps == 0
+
+
+def quats(*qs):
+    return np.array(qs, dtype=float)
+
+
+@pytest.mark.parametrize(
+    ("quaternions", "field"),
+    [
+        (quats([0, 0, 0, 1], [0, 0, 0, 2]), "grasps[1].orientation"),
+        (quats([0, 0, 0, 1], [0, 0, 0, 1], [np.nan, 0, 0, 1]), "grasps[2].orientation"),
+        (quats([0, 0, 0, 0.5]), "grasps[0].orientation"),
+    ],
+)
+def test_bad_quaternions_name_the_grasp(quaternions, field):
+    n = len(quaternions)
+    with pytest.raises(InvalidArgumentError) as err:
+        GraspBatch.from_quaternions(np.zeros((n, 3)), quaternions, np.full(n, 0.05))
+    assert err.value.field == field
+
+
+def test_bad_rotation_matrix_names_the_grasp():
+    rot = np.stack([np.eye(3), np.eye(3) * 2.0])
+    with pytest.raises(InvalidArgumentError) as err:
+        plan_grasps(GraspBatch(np.zeros((2, 3)), rot, np.full(2, 0.05)), np.zeros((0, 3)), Q_NOW)
+    assert err.value.field == "grasps[1].orientation"
+
+
+@pytest.mark.parametrize(
+    "joint_state",
+    [
+        np.zeros(6),
+        np.zeros(8),
+        np.array([0, 0, 0, 0, 0, 0, np.nan]),
+        np.array([0, 0, 0, 3.0, 0, 0, 0]),
+    ],
+)
+def test_bad_joint_state(joint_state):
+    with pytest.raises(InvalidArgumentError) as err:
+        plan_grasps(top_down([0.6, -0.35, -0.15]), np.zeros((0, 3)), joint_state)
+    assert err.value.field == "joint_state"
+
+
+def test_bad_cloud():
+    with pytest.raises(InvalidArgumentError) as err:
+        plan_grasps(top_down([0.6, -0.35, -0.15]), np.full((3, 3), np.nan), Q_NOW)
+    assert err.value.field == "cloud_points"
