@@ -1,6 +1,8 @@
 """The ``graspd`` command.
 
-graspd demo                     detection on a real scan (or a synthetic scene), best first
+graspd demo                     start the three services, clear one tray (active), stop them
+graspd demo-scan                detection on a real scan (or a synthetic scene), best first
+graspd bench clutter            the paper's clutter-removal protocol against running services
 graspd candidates SCAN.pcd      grasp candidates of a point-cloud file, as a table or JSON
 graspd detect SCAN.pcd          scored grasps, in-process or via --server; --json, --png
 """
@@ -108,7 +110,7 @@ def _print_scored(run: DetectionRun, top: int) -> None:
         print(f"{i + 1:>3}  {g.scores[i]:5.3f}  {p:<26} {a:<22} {g.widths[i] * 100:5.1f}cm")
 
 
-def cmd_demo(args: argparse.Namespace) -> int:
+def cmd_demo_scan(args: argparse.Namespace) -> int:
     scan = Path(args.cloud) if args.cloud else DEMO_SCAN
     if scan.is_file():
         cloud, label = _cloud_from_args(str(scan), None), str(scan)
@@ -219,6 +221,127 @@ def cmd_detect(args: argparse.Namespace) -> int:
     return 0
 
 
+def _clutter_config(args: argparse.Namespace, **addresses: str):
+    from graspd.clutter import ClutterConfig
+
+    return ClutterConfig(
+        scenario=args.scenario,
+        rounds=args.rounds,
+        seed=args.seed,
+        out=Path(args.out),
+        num_samples=args.num_samples,
+        max_attempts=args.max_attempts,
+        **addresses,
+    )
+
+
+def _print_summary(summary: dict) -> None:
+    for scenario, s in summary.items():
+        rate = s["grasp_success_rate"]
+        clear = s["clearance_rate"]
+        print(
+            f"{scenario}: {s['rounds']} round(s), {s['objects']} objects, "
+            f"{s['objects_removed']} removed, {s['attempts']} attempts, {s['failures']} failures; "
+            f"grasp success rate {'-' if rate is None else f'{100 * rate:.0f}%'}, "
+            f"cleared {'-' if clear is None else f'{100 * clear:.0f}%'}"
+        )
+        causes = ", ".join(f"{k} {v}" for k, v in s["failure_causes"].items() if v)
+        if causes:
+            print(f"  failures: {causes}")
+
+
+def cmd_bench_clutter(args: argparse.Namespace) -> int:
+    from graspd.clutter import ClutterRunner, summary_png
+
+    runner = ClutterRunner(
+        _clutter_config(args, detection=args.detection, planner=args.planner, robot=args.robot)
+    )
+    try:
+        summary = runner.run()
+    finally:
+        runner.close()
+    summary_png(summary, Path(args.out) / "summary.png")
+    if args.json:
+        print(json.dumps(summary.get(args.scenario, {})))
+    else:
+        _print_summary(summary)
+        print(
+            f"results: {Path(args.out) / 'results.jsonl'}, chart: {Path(args.out) / 'summary.png'}"
+        )
+    return 0
+
+
+def scene_png(runner, path: Path) -> Path | None:
+    """The first capture's cloud with the grasps the round executed (green held, red not)."""
+    from graspd.clutter import read_results
+    from graspd.grasps import GraspSet
+    from graspd.render import render_grasps_png
+    from graspd.wire import decode_point_cloud, vectors_from
+
+    cap = runner.first_capture
+    if cap is None:
+        return None
+    points = decode_point_cloud(cap.cloud.cloud)["points"]
+    done = [
+        a
+        for a in read_results(runner.results_path)
+        if a["type"] == "attempt" and a.get("grasp") and a["scenario"] == runner.config.scenario
+    ]
+    grasps = GraspSet(
+        positions=np.array([a["grasp"]["position"] for a in done]).reshape(-1, 3),
+        quaternions=np.array([[a["grasp"]["quaternion"][k] for k in "xyzw"] for a in done]).reshape(
+            -1, 4
+        ),
+        widths_m=np.array([a["grasp"]["width_m"] for a in done]),
+        scores=np.array([a["grasp"]["score"] for a in done]),
+        sample_points=np.zeros((len(done), 3)),
+    )
+    eyes = vectors_from(v.position for v in cap.cloud.viewpoints)
+    colors = ["#2ecc40" if a["outcome"] == "success" else "#ff4136" for a in done]
+    return render_grasps_png(
+        path,
+        points,
+        grasps,
+        eye=eyes[0] if len(eyes) else None,
+        top=len(done),
+        outer_diameter_m=0.09,
+        title=f"executed grasps: {len(done)} (green held, red not)",
+        colors=colors,
+    )
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Start the three services, run clutter-removal round(s), print the summary, stop."""
+    from contextlib import ExitStack
+
+    from graspd.clutter import ClutterRunner, summary_png
+    from graspd.processes import service_process
+
+    out = Path(args.out)
+    logs = out / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    print(f"starting the detection, planner and robot services on 127.0.0.1 (logs in {logs})")
+    with ExitStack() as stack:
+        addr = {
+            name: stack.enter_context(service_process(name, log_path=logs / f"{name}.log"))[0]
+            for name in ("detection", "planner", "robot")
+        }
+        print("  " + ", ".join(f"{k} {v}" for k, v in addr.items()))
+        print(f"running {args.rounds} {args.scenario} round(s), seed {args.seed}")
+        runner = ClutterRunner(_clutter_config(args, **addr))
+        try:
+            summary = runner.run()
+            png = scene_png(runner, out / "scene.png")
+        finally:
+            runner.close()
+    summary_png(summary, out / "summary.png")
+    _print_summary(summary)
+    print(f"results: {out / 'results.jsonl'}; chart: {out / 'summary.png'}")
+    if png is not None:
+        print(f"scene with the executed grasps: {png}")
+    return 0
+
+
 def cmd_dataset_generate(args: argparse.Namespace) -> int:
     import logging
 
@@ -289,12 +412,39 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True)
 
-    demo = sub.add_parser("demo", help="run detection on the demo scan and print candidates")
-    demo.add_argument("--cloud", help=f"point-cloud file (default: {DEMO_SCAN})")
-    demo.add_argument("--num-samples", type=int, default=500)
+    demo = sub.add_parser(
+        "demo", help="start the three services, clear a tray (one active round), stop them"
+    )
+    demo.add_argument("--scenario", choices=("passive", "active"), default="active")
+    demo.add_argument("--rounds", type=int, default=1)
     demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--top", type=int, default=10)
+    demo.add_argument("--num-samples", type=int, default=500)
+    demo.add_argument("--max-attempts", type=int, default=30, help="bound on attempts per round")
+    demo.add_argument("--out", default="runs/demo", help="results, summary, PNGs and logs")
     demo.set_defaults(fn=cmd_demo)
+
+    scan_demo = sub.add_parser("demo-scan", help="detection on the demo scan, no services")
+    scan_demo.add_argument("--cloud", help=f"point-cloud file (default: {DEMO_SCAN})")
+    scan_demo.add_argument("--num-samples", type=int, default=500)
+    scan_demo.add_argument("--seed", type=int, default=0)
+    scan_demo.add_argument("--top", type=int, default=10)
+    scan_demo.set_defaults(fn=cmd_demo_scan)
+
+    bench = sub.add_parser("bench", help="benchmarks against running services").add_subparsers(
+        dest="bench", required=True
+    )
+    clutter = bench.add_parser("clutter", help="the paper's clutter-removal protocol")
+    clutter.add_argument("--scenario", choices=("passive", "active"), required=True)
+    clutter.add_argument("--rounds", type=int, default=15)
+    clutter.add_argument("--seed", type=int, default=0)
+    clutter.add_argument("--out", required=True, help="results.jsonl, summary.json/png (resumes)")
+    clutter.add_argument("--num-samples", type=int, default=500)
+    clutter.add_argument("--max-attempts", type=int, default=30, help="bound on attempts per round")
+    clutter.add_argument("--detection", default="127.0.0.1:50051")
+    clutter.add_argument("--planner", default="127.0.0.1:50052")
+    clutter.add_argument("--robot", default="127.0.0.1:50053")
+    clutter.add_argument("--json", action="store_true", help="print the summary as one object")
+    clutter.set_defaults(fn=cmd_bench_clutter)
 
     cand = sub.add_parser("candidates", help="grasp candidates of a point-cloud file")
     cand.add_argument("scan", help="PCD or PLY file")

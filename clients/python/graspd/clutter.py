@@ -1,0 +1,342 @@
+"""The paper's clutter-removal protocol as a client of the three services (gRPC).
+
+A round (paper, section V-E and its protocol table): ten of the 27 test objects are poured
+into the tray (the robot service draws them from the round's seed), then, until the round ends:
+capture (passive: the two static sensors; active: the wrist sensor's TSDF sweep), detect,
+plan, execute the best plan. The round ends when the tray is empty, when no grasp was found
+(no grasp detected, or none the planner could make feasible) in 3 attempts in a row, when the
+same failure happens on the same object 3 times, or after ``max_attempts`` (a bound, 30).
+
+Bookkeeping: every attempt is a JSON line in OUT/results.jsonl, with the round's seed, the
+object, the grasp, its utility, the outcome, the failure cause and the seconds spent in each
+service. A round's lines are committed together with its "round" line, by rewriting the file
+atomically, so an interrupted run loses at most the round in progress, which is redone from
+its start (same seed, same scene) when the runner starts again; finished rounds are never
+repeated and no attempt is recorded twice.
+
+Failure causes, as the paper counts them: ``perception`` (executed as planned but the object
+was not held: the fingers closed on nothing), ``collision_before_closing`` (the arm or the
+gripper hit something first, or knocked an object out of the tray), ``dropped_after_lift``
+(held at first, not after the lift and the hold), ``no_feasible_plan`` (detected grasps, none
+executable; or no grasp detected). Grasp success rate = successful grasps / executed grasps;
+``no_feasible_plan`` events are recorded but are not executed grasps.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+from graspd.client import DetectionClient, PlannerClient, RobotClient
+from graspd.v1 import detection_pb2, planning_pb2, robot_pb2
+from services.common.files import write_atomic
+
+log = logging.getLogger("graspd.clutter")
+
+ROBOT_CAUSE = {
+    robot_pb2.FAILURE_CAUSE_NO_CONTACT: "perception",
+    robot_pb2.FAILURE_CAUSE_SLIPPED_OR_DROPPED: "dropped_after_lift",
+    robot_pb2.FAILURE_CAUSE_COLLISION_BEFORE_CLOSING: "collision_before_closing",
+    robot_pb2.FAILURE_CAUSE_OBJECT_KNOCKED_OUT: "collision_before_closing",
+}
+CAUSES = ("perception", "collision_before_closing", "dropped_after_lift", "no_feasible_plan")
+
+
+@dataclass(frozen=True)
+class ClutterConfig:
+    scenario: str = "passive"  # passive | active
+    rounds: int = 1
+    seed: int = 0
+    out: Path = Path("runs/clutter")
+    detection: str = "127.0.0.1:50051"
+    planner: str = "127.0.0.1:50052"
+    robot: str = "127.0.0.1:50053"
+    num_samples: int = 500
+    # GPD hands the planner the grasps its classifier calls positive (paper, section V-D:
+    # "hundreds of grasp candidates"): the best max_grasps of those scoring at least min_score.
+    min_score: float = 0.5
+    max_grasps: int = 300
+    # The hand GPD searches for: Baxter's gripper as GPD's Baxter configuration models it
+    # (1 cm fingers, 9 cm outer diameter = at most 7 cm between the fingers, 6 cm deep, 2 cm
+    # high, 1.5 cm initial bite). The shipped networks were trained with GPD's default 12 cm
+    # hand; a narrower hand changes the closing region the images cover.
+    hand: tuple[tuple[str, float], ...] = (
+        ("finger_width_m", 0.01),
+        ("outer_diameter_m", 0.09),
+        ("depth_m", 0.06),
+        ("height_m", 0.02),
+        ("init_bite_m", 0.015),
+    )
+    max_attempts: int = 30
+    no_grasp_limit: int = 3
+    same_failure_limit: int = 3
+    timeout_s: float = 120.0
+
+    def round_seed(self, index: int) -> int:
+        return self.seed * 1000 + index
+
+
+def read_results(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+class ClutterRunner:
+    def __init__(self, config: ClutterConfig) -> None:
+        self.config = config
+        self.out = Path(config.out)
+        self.results_path = self.out / "results.jsonl"
+        c = config
+        self.detection = DetectionClient(c.detection, timeout_s=c.timeout_s)
+        self.planner = PlannerClient(c.planner, timeout_s=c.timeout_s)
+        self.robot = RobotClient(c.robot, timeout_s=c.timeout_s)
+        self.first_capture: robot_pb2.CaptureResponse | None = None
+        # The robot session survives a runner restart: a killed runner's successor continues
+        # it instead of waiting for its lease to run out.
+        self.session_path = self.out / "robot_session.json"
+        if self.session_path.is_file():
+            self.robot.session_id = json.loads(self.session_path.read_text())["session_id"]
+
+    def close(self) -> None:
+        for c in (self.detection, self.planner, self.robot):
+            c.close()
+
+    def finished_rounds(self) -> set[tuple[str, int]]:
+        return {
+            (r["scenario"], r["round"])
+            for r in read_results(self.results_path)
+            if r["type"] == "round"
+        }
+
+    def run(self) -> dict:
+        """Run the rounds not finished yet; return the summary of everything recorded."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        done = self.finished_rounds()
+        for index in range(self.config.rounds):
+            if (self.config.scenario, index) in done:
+                continue
+            lines = self.run_round(index)
+            existing = self.results_path.read_text() if self.results_path.is_file() else ""
+            write_atomic(self.results_path, existing + "".join(json.dumps(x) + "\n" for x in lines))
+        summary = summarize(read_results(self.results_path))
+        write_atomic(self.out / "summary.json", json.dumps(summary, indent=1))
+        return summary
+
+    def run_round(self, index: int) -> list[dict]:
+        c = self.config
+        seed = c.round_seed(index)
+        t_round = time.perf_counter()
+        reset = self.robot.reset(seed)
+        write_atomic(self.session_path, json.dumps({"session_id": reset.session_id}))
+        objects = {o.id: o.name for o in reset.objects}
+        attempts: list[dict] = []
+        removed: set[int] = set()
+        no_grasp = 0
+        same_failure: Counter = Counter()
+        end = "max_attempts"
+        for attempt in range(c.max_attempts):
+            state = self.robot.state()
+            left = [o for o in state.objects if o.in_tray]
+            if not left:
+                end = "tray_empty"
+                break
+            rec, cause_key = self.attempt(index, seed, attempt, state)
+            attempts.append(rec)
+            removed.update(rec.pop("_removed"))
+            if rec["outcome"] == "no_feasible_plan":
+                no_grasp += 1
+                if no_grasp >= c.no_grasp_limit:
+                    end = "no_grasp_3_in_a_row"
+                    break
+                continue
+            no_grasp = 0
+            if rec["outcome"] == "failure" and cause_key[0] is not None:
+                # The same failure on the same object; a failure that touched no known
+                # object cannot repeat "on the same object".
+                same_failure[cause_key] += 1
+                if same_failure[cause_key] >= c.same_failure_limit:
+                    end = "same_failure_3_times"
+                    break
+        else:
+            if not [o for o in self.robot.state().objects if o.in_tray]:
+                end = "tray_empty"
+        executed = [a for a in attempts if a["outcome"] != "no_feasible_plan"]
+        successes = sum(a["outcome"] == "success" for a in executed)
+        round_line = {
+            "type": "round",
+            "scenario": c.scenario,
+            "round": index,
+            "round_seed": seed,
+            "objects": len(objects),
+            "object_names": sorted(objects.values()),
+            "objects_removed": successes,
+            "objects_out_of_tray": len(removed),
+            "attempts": len(executed),
+            "successes": successes,
+            "no_plan_events": len(attempts) - len(executed),
+            "end_reason": end,
+            "seconds": time.perf_counter() - t_round,
+        }
+        log.info("round %d: %s", index, round_line)
+        return [*attempts, round_line]
+
+    def attempt(self, index: int, seed: int, attempt: int, state) -> tuple[dict, tuple]:
+        c = self.config
+        secs: dict[str, float] = {}
+        t = time.perf_counter()
+        cap = self.robot.capture(c.scenario)
+        secs["robot_capture"] = time.perf_counter() - t
+        if self.first_capture is None:
+            self.first_capture = cap
+        req = detection_pb2.DetectGraspsRequest(cloud=cap.cloud)
+        req.params.num_samples = c.num_samples
+        req.params.min_score = c.min_score
+        req.params.max_grasps = c.max_grasps
+        for name, value in c.hand:
+            setattr(req.hand, name, value)
+        req.params.seed = seed * 100 + attempt
+        t = time.perf_counter()
+        det = self.detection.detect_request(req)
+        secs["detection"] = time.perf_counter() - t
+        t = time.perf_counter()
+        plans = self.planner.plan(
+            planning_pb2.PlanGraspsRequest(
+                grasps=det.grasps, cloud=cap.cloud.cloud, joint_state=state.joint_state
+            )
+        )
+        secs["planner"] = time.perf_counter() - t
+        rec = {
+            "type": "attempt",
+            "scenario": c.scenario,
+            "round": index,
+            "round_seed": seed,
+            "attempt": attempt,
+            "grasps_detected": len(det.grasps),
+            "plans": len(plans.plans),
+            "pruned": {
+                "width": plans.pruned.width,
+                "no_ik": plans.pruned.no_ik,
+                "joint_limits": plans.pruned.joint_limits,
+                "collision": plans.pruned.collision,
+            },
+            "seconds": secs,
+            "_removed": [],
+        }
+        if not plans.plans:
+            rec.update(
+                outcome="no_feasible_plan",
+                failure_cause="no_feasible_plan",
+                object_id=None,
+                object_name=None,
+                grasp=None,
+                utility=None,
+            )
+            return rec, (None, "no_feasible_plan")
+        best = plans.plans[0]
+        t = time.perf_counter()
+        out = self.robot.execute(best)
+        secs["robot_execute"] = time.perf_counter() - t
+        g = best.grasp
+        cause = None if out.success else ROBOT_CAUSE.get(out.failure_cause, "perception")
+        rec.update(
+            outcome="success" if out.success else "failure",
+            failure_cause=cause,
+            robot_cause=robot_pb2.FailureCause.Name(out.failure_cause),
+            object_id=out.object_id or None,
+            object_name=out.object_name or None,
+            grasp={
+                "position": [g.pose.position.x, g.pose.position.y, g.pose.position.z],
+                "quaternion": {
+                    "x": g.pose.orientation.x,
+                    "y": g.pose.orientation.y,
+                    "z": g.pose.orientation.z,
+                    "w": g.pose.orientation.w,
+                },
+                "width_m": g.width_m,
+                "score": g.score,
+            },
+            utility=best.utility,
+            simulated_seconds=out.simulated_seconds,
+            _removed=list(out.removed_object_ids),
+        )
+        return rec, (out.object_name, cause)
+
+
+def summarize(records: list[dict]) -> dict:
+    """The paper's results table per scenario, from the recorded rounds and attempts."""
+    out: dict[str, dict] = {}
+    for scenario in sorted({r["scenario"] for r in records}):
+        rounds = [r for r in records if r["type"] == "round" and r["scenario"] == scenario]
+        done = {r["round"] for r in rounds}
+        attempts = [
+            r
+            for r in records
+            if r["type"] == "attempt" and r["scenario"] == scenario and r["round"] in done
+        ]
+        executed = [a for a in attempts if a["outcome"] != "no_feasible_plan"]
+        successes = sum(a["outcome"] == "success" for a in executed)
+        objects = sum(r["objects"] for r in rounds)
+        failures = Counter(a["failure_cause"] for a in attempts if a["failure_cause"])
+        secs: dict[str, list[float]] = {}
+        for a in attempts:
+            for k, v in a["seconds"].items():
+                secs.setdefault(k, []).append(v)
+        out[scenario] = {
+            "rounds": len(rounds),
+            "objects": objects,
+            "objects_removed": successes,
+            "attempts": len(executed),
+            "successes": successes,
+            "failures": len(executed) - successes,
+            "grasp_success_rate": successes / len(executed) if executed else None,
+            "clearance_rate": successes / objects if objects else None,
+            "failure_causes": {c: failures.get(c, 0) for c in CAUSES},
+            "end_reasons": dict(Counter(r["end_reason"] for r in rounds)),
+            "mean_seconds": {k: sum(v) / len(v) for k, v in secs.items()},
+        }
+    return out
+
+
+def summary_png(summary: dict, path: Path) -> Path:
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenarios = list(summary)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    x = range(len(scenarios))
+    sr = [100 * (summary[s]["grasp_success_rate"] or 0) for s in scenarios]
+    cl = [100 * (summary[s]["clearance_rate"] or 0) for s in scenarios]
+    a.bar([i - 0.2 for i in x], sr, 0.4, label="grasp success rate")
+    a.bar([i + 0.2 for i in x], cl, 0.4, label="objects cleared")
+    paper = {"passive": (84, 77), "active": (93, 90)}
+    for i, s in enumerate(scenarios):
+        if s in paper:
+            a.plot([i - 0.4, i], [paper[s][0]] * 2, "k--", lw=1)
+            a.plot([i, i + 0.4], [paper[s][1]] * 2, "k:", lw=1)
+    a.set_xticks(list(x), scenarios)
+    a.set_ylim(0, 100)
+    a.set_ylabel("%")
+    a.set_title("clutter removal (dashed: paper's Baxter)")
+    a.legend(loc="lower right", fontsize=8)
+    bottom = [0] * len(scenarios)
+    for cause in CAUSES:
+        vals = [summary[s]["failure_causes"][cause] for s in scenarios]
+        b.bar(list(x), vals, 0.5, bottom=bottom, label=cause)
+        bottom = [p + v for p, v in zip(bottom, vals, strict=True)]
+    b.set_xticks(list(x), scenarios)
+    b.set_title("failures by cause")
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    return write_atomic(path, buf.getvalue())

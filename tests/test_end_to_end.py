@@ -1,0 +1,114 @@
+"""All three services as processes on loopback, the clutter runner against them: a short
+round, its result file and summary; a runner killed mid-round and restarted loses no attempt
+and repeats no finished round."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from contextlib import ExitStack
+
+import pytest
+
+from graspd.clutter import read_results
+from graspd.processes import service_process
+
+ROUND_ATTEMPTS = "3"
+
+
+@pytest.fixture(scope="module")
+def services(tmp_path_factory):
+    logs = tmp_path_factory.mktemp("logs")
+    with ExitStack() as stack:
+        yield {
+            name: stack.enter_context(service_process(name, log_path=logs / f"{name}.log"))
+            for name in ("detection", "planner", "robot")
+        }
+
+
+def _bench(services, out, rounds, scenario="passive"):
+    return [
+        sys.executable,
+        "-m",
+        "graspd.cli",
+        "bench",
+        "clutter",
+        "--scenario",
+        scenario,
+        "--rounds",
+        str(rounds),
+        "--seed",
+        "5",
+        "--out",
+        str(out),
+        "--json",
+        "--num-samples",
+        "150",
+        "--max-attempts",
+        ROUND_ATTEMPTS,
+        "--detection",
+        services["detection"].grpc_address,
+        "--planner",
+        services["planner"].grpc_address,
+        "--robot",
+        services["robot"].grpc_address,
+    ]
+
+
+def test_one_short_round_end_to_end(services, tmp_path):
+    out = subprocess.run(_bench(services, tmp_path, 1), capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    summary = json.loads(out.stdout.strip().splitlines()[-1])
+    records = read_results(tmp_path / "results.jsonl")
+    attempts = [r for r in records if r["type"] == "attempt"]
+    rounds = [r for r in records if r["type"] == "round"]
+    assert len(rounds) == 1 and rounds[0]["objects"] == 10
+    assert 1 <= len(attempts) <= int(ROUND_ATTEMPTS)
+    for a in attempts:
+        assert a["outcome"] in ("success", "failure", "no_feasible_plan")
+        assert set(a["seconds"]) >= {"robot_capture", "detection", "planner"}
+        if a["outcome"] != "no_feasible_plan":
+            assert a["grasp"]["width_m"] > 0 and a["utility"] is not None
+    executed = [a for a in attempts if a["outcome"] != "no_feasible_plan"]
+    assert summary["attempts"] == len(executed)
+    assert summary["objects"] == 10
+    assert summary["objects_removed"] == sum(a["outcome"] == "success" for a in executed)
+    assert set(summary) >= {
+        "grasp_success_rate",
+        "objects",
+        "objects_removed",
+        "attempts",
+        "failures",
+    }
+    assert (tmp_path / "summary.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_killed_runner_resumes_without_losing_or_repeating(services, tmp_path):
+    cmd = _bench(services, tmp_path, 2)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    results = tmp_path / "results.jsonl"
+    t0 = time.monotonic()
+    # Wait until round 0 is committed, then kill the runner in the middle of round 1.
+    while not any(r["type"] == "round" for r in read_results(results)):
+        assert proc.poll() is None, "runner ended before a round was recorded"
+        assert time.monotonic() - t0 < 400
+        time.sleep(0.2)
+    time.sleep(2.0)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = read_results(results)
+    assert [r["round"] for r in before if r["type"] == "round"] == [0]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    after = read_results(results)
+    assert after[: len(before)] == before, "recorded lines changed"
+    assert [r["round"] for r in after if r["type"] == "round"] == [0, 1]
+    keys = [(r["round"], r["attempt"]) for r in after if r["type"] == "attempt"]
+    assert len(keys) == len(set(keys)), "an attempt was recorded twice"
+    for rnd in (0, 1):
+        n = [a for r, a in keys if r == rnd]
+        assert n == list(range(len(n))), f"round {rnd} lost an attempt"
