@@ -13,6 +13,9 @@ services:
   robot:
     build: { context: ., dockerfile: docker/robot.Dockerfile }
     ports: ["127.0.0.1:50053:50053", "127.0.0.1:8053:8053"]
+    # Beyond loopback the robot refuses to start without a token: GRASPD_ROBOT_TOKEN=... docker compose up
+    environment:
+      GRASPD_ROBOT_TOKEN: ${GRASPD_ROBOT_TOKEN:?set GRASPD_ROBOT_TOKEN}
   runner:
     build: { context: ., dockerfile: docker/runner.Dockerfile }
     depends_on:
@@ -20,3 +23,5 @@ services:
       planner: { condition: service_healthy }
       robot: { condition: service_healthy }
     volumes: ["./runs:/app/runs"]
+    environment:
+      GRASPD_ROBOT_TOKEN: ${GRASPD_ROBOT_TOKEN:?set GRASPD_ROBOT_TOKEN}

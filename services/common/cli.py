@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 from collections.abc import Callable
 
 from services.common.server import ServerSettings, ServiceServer, serve_forever
@@ -39,7 +40,11 @@ def run_service(
         format=f"%(asctime)s {name} %(levelname)s %(name)s: %(message)s",
     )
     server: ServiceServer = build(settings)
-    server.start()
+    try:
+        server.start()
+    except (PermissionError, OSError) as exc:
+        print(f"graspd {name}: {exc}", file=sys.stderr)
+        return 2
     print(
         f"graspd {name}: grpc {server.grpc_address} http {server.http_url}",
         flush=True,

@@ -25,6 +25,12 @@ class ResourceExhaustedError(InvalidArgumentError):
     reason = "RESOURCE_EXHAUSTED"
 
 
+class RateLimitedError(RuntimeError):
+    """More requests than the configured rate; RESOURCE_EXHAUSTED / 429."""
+
+    reason = "RATE_LIMITED"
+
+
 class DeadlineExceededError(RuntimeError):
     """The caller's deadline passed before the work finished; DEADLINE_EXCEEDED / 504."""
 

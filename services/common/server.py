@@ -19,6 +19,7 @@ INVALID_ARGUMENT / 400, never an INTERNAL error from a deserializer.
 
 from __future__ import annotations
 
+import hmac
 import json
 import logging
 import signal
@@ -43,7 +44,9 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from services.common.deadline import Deadline
 from services.common.errors import (
     InvalidArgumentError,
+    RateLimitedError,
     ResourceExhaustedError,
+    UnauthenticatedError,
     UnavailableError,
 )
 from services.common.metrics import ServiceMetrics
@@ -53,6 +56,7 @@ from services.common.status import report_for
 log = logging.getLogger("graspd.server")
 PROTOBUF = "application/x-protobuf"
 MiB = 1024 * 1024
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 class ServerSettings(BaseSettings):
@@ -67,6 +71,11 @@ class ServerSettings(BaseSettings):
     max_message_bytes: int = 100 * MiB
     shutdown_grace_s: float = 10.0
     log_level: str = "info"
+    # A bearer token every RPC must carry (gRPC metadata or HTTP header
+    # "authorization: Bearer <token>"); health, readiness, metrics and docs stay open.
+    token: str | None = None
+    # Requests per second over all callers (token bucket, burst = 2 s worth); 0: unlimited.
+    rate_limit_rps: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -90,6 +99,8 @@ class ServiceDef:
     startup: Callable[[], None] = lambda: None
     description: str = ""
     extra_http: Callable[[FastAPI], None] | None = None
+    # Refuse to listen beyond loopback without a token (the robot: its calls move an arm).
+    token_required_beyond_loopback: bool = False
     ready: threading.Event = field(default_factory=threading.Event)
     startup_error: BaseException | None = None
 
@@ -124,12 +135,19 @@ class ServiceServer:
         self.grpc_port = 0
         self.http_port = 0
         self.on_stop: Callable[[], None] | None = None  # releases the core (after draining)
+        rps = settings.rate_limit_rps
+        self._bucket = TokenBucket(rps, 2.0 * rps) if rps > 0 else None
         self.app = self._build_app()
 
     # -- lifecycle --------------------------------------------------------------------------
 
     def start(self, wait_ready: bool = False, timeout_s: float = 120.0) -> ServiceServer:
         s = self.settings
+        if self.service.token_required_beyond_loopback and not s.token and s.host not in LOOPBACK:
+            raise PermissionError(
+                f"the {self.service.short_name} service listens on {s.host}, beyond loopback: "
+                f"set a bearer token (--token or GRASPD_{self.service.short_name.upper()}_TOKEN)"
+            )
         self._set_health(False)
         opts = [
             ("grpc.max_receive_message_length", s.max_message_bytes),
@@ -253,7 +271,26 @@ class ServiceServer:
 
     # -- shared call path ------------------------------------------------------------------
 
-    def _call(self, method: Method, body: bytes, json_body: bool, deadline: Deadline) -> Message:
+    def _call(
+        self,
+        method: Method,
+        body: bytes,
+        json_body: bool,
+        deadline: Deadline,
+        authorization: str | None = None,
+    ) -> Message:
+        token = self.settings.token
+        if token and not hmac.compare_digest(
+            (authorization or "").encode(), f"Bearer {token}".encode()
+        ):
+            raise UnauthenticatedError(
+                "this service needs 'authorization: Bearer <token>'"
+                + (": the token does not match" if authorization else "")
+            )
+        if self._bucket is not None and not self._bucket.take():
+            raise RateLimitedError(
+                f"more than {self.settings.rate_limit_rps:g} requests per second; retry later"
+            )
         if method.needs_ready and not self.service.ready.is_set():
             why = self.service.startup_error
             raise UnavailableError(
@@ -286,7 +323,9 @@ class ServiceServer:
             gauge.inc()
             code = "OK"
             try:
-                return self._call(method, request, False, Deadline.after(context.time_remaining()))
+                auth = dict(context.invocation_metadata()).get("authorization")
+                deadline = Deadline.after(context.time_remaining())
+                return self._call(method, request, False, deadline, auth)
             except Exception as exc:
                 report = report_for(exc)
                 code = report.grpc_code.name
@@ -384,7 +423,8 @@ class ServiceServer:
                         "content-type", f"must be application/json or {PROTOBUF}, got {ctype!r}"
                     )
                 json_body = ctype != PROTOBUF
-                reply = await run_in_threadpool(self._call, method, body, json_body, deadline)
+                auth = request.headers.get("authorization")
+                reply = await run_in_threadpool(self._call, method, body, json_body, deadline, auth)
                 if wants_proto:
                     return Response(reply.SerializeToString(), media_type=PROTOBUF)
                 return Response(
@@ -434,6 +474,26 @@ class ServiceServer:
                 },
             },
         )
+
+
+class TokenBucket:
+    """Thread-safe token bucket: ``rate`` tokens a second, at most ``burst`` saved."""
+
+    def __init__(self, rate: float, burst: float) -> None:
+        self.rate, self.burst = rate, max(1.0, burst)
+        self.tokens = self.burst
+        self.t = time.monotonic()
+        self.lock = threading.Lock()
+
+    def take(self) -> bool:
+        with self.lock:
+            now = time.monotonic()
+            self.tokens = min(self.burst, self.tokens + (now - self.t) * self.rate)
+            self.t = now
+            if self.tokens >= 1.0:
+                self.tokens -= 1.0
+                return True
+            return False
 
 
 def _http_deadline(request: Request) -> Deadline:

@@ -18,6 +18,7 @@ from services.common.errors import (
     DeadlineExceededError,
     FailedPreconditionError,
     InvalidArgumentError,
+    RateLimitedError,
     ResourceExhaustedError,
     UnauthenticatedError,
     UnavailableError,
@@ -80,6 +81,8 @@ def report_for(exc: BaseException) -> ErrorReport:
         return ErrorReport(
             grpc.StatusCode.INVALID_ARGUMENT, 400, exc.reason, str(exc), exc.field, exc.problem
         )
+    if isinstance(exc, RateLimitedError):
+        return ErrorReport(grpc.StatusCode.RESOURCE_EXHAUSTED, 429, exc.reason, str(exc))
     if isinstance(exc, DeadlineExceededError):
         return ErrorReport(grpc.StatusCode.DEADLINE_EXCEEDED, 504, exc.reason, str(exc))
     if isinstance(exc, UnavailableError):

@@ -7,6 +7,7 @@ Weights files are torch.save'd dicts: {"state_dict", "channels", "representation
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,6 +24,36 @@ DEFAULT_WEIGHTS = {"15": MODELS_DIR / "lenet_15.pt", "3": MODELS_DIR / "lenet_3.
 
 def sha256(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+class WeightsIntegrityError(ValueError):
+    """A weights file whose sha256 is not the one it must have (tampered or truncated)."""
+
+
+def model_card_sha256() -> dict[str, str]:
+    """file name -> sha256 from the shipped MODEL_CARD.md's table."""
+    card = MODELS_DIR / "MODEL_CARD.md"
+    out = {}
+    for m in re.finditer(r"^\| (\S+\.pt) \|.*`([0-9a-f]{64})` \|$", card.read_text(), re.M):
+        out[m.group(1)] = m.group(2)
+    return out
+
+
+def verify_weights(path: Path, expected_sha256: str | None = None) -> str:
+    """The file's sha256, after checking it against ``expected_sha256`` or, for a shipped
+    model, against the model card. Raises WeightsIntegrityError on a mismatch."""
+    digest = sha256(path)
+    expected = expected_sha256
+    if expected is None and path.resolve().parent == MODELS_DIR.resolve():
+        expected = model_card_sha256().get(path.name)
+        if expected is None:
+            raise WeightsIntegrityError(f"{path} is not listed in the model card")
+    if expected is not None and digest != expected.lower():
+        raise WeightsIntegrityError(
+            f"weights file {path} has sha256 {digest}, expected {expected.lower()}: refusing "
+            "to load it (tampered, truncated or not the file it claims to be)"
+        )
+    return digest
 
 
 PRECISIONS = {"float32": torch.float32, "bfloat16": torch.bfloat16}
@@ -50,6 +81,7 @@ class GraspClassifier:
         path: str | Path | None = None,
         representation: str = "15",
         precision: str = "auto",
+        expected_sha256: str | None = None,
     ) -> GraspClassifier:
         """Weights from ``path`` (or the shipped default for ``representation``).
 
@@ -64,6 +96,8 @@ class GraspClassifier:
                 if p
                 else f"no default weights for representation {representation!r}",
             )
+        digest = verify_weights(p, expected_sha256)
+        # weights_only: a weights file is data; unpickling arbitrary objects would run code.
         doc = torch.load(p, map_location="cpu", weights_only=True)
         net = LeNet(doc["channels"], doc.get("size", 60))
         net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
@@ -77,7 +111,8 @@ class GraspClassifier:
                 "precision", f"must be one of {PRECISIONS}, got {precision!r}"
             )
         net.to(PRECISIONS[precision])
-        return cls(net, doc["representation"], doc.get("meta", {}), precision=precision)
+        meta = {**doc.get("meta", {}), "sha256": digest}
+        return cls(net, doc["representation"], meta, precision=precision)
 
     @torch.inference_mode()
     def score(self, images: np.ndarray, deadline: Deadline = NO_DEADLINE) -> np.ndarray:

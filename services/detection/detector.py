@@ -24,7 +24,7 @@ import torch
 
 from services.common.deadline import NO_DEADLINE, Deadline
 from services.common.errors import DeadlineExceededError, InvalidArgumentError
-from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier, sha256
+from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier
 from services.detection.cloud import GraspRegion, ViewCloud
 from services.detection.clustering import cluster_grasps
 from services.detection.grasps import Grasps
@@ -64,6 +64,8 @@ class DetectorConfig:
         default_factory=dict
     )  # representation -> file (default: shipped)
     precision: str = "auto"
+    # representation -> expected sha256 of a custom weights file (shipped ones: the model card)
+    weights_sha256: dict[str, str] = field(default_factory=dict)
 
 
 class Detector:
@@ -79,11 +81,14 @@ class Detector:
         torch.set_num_threads(self.threads)
         for rep in self.config.representations:
             path = self.config.weights.get(rep) or DEFAULT_WEIGHTS.get(rep)
-            clf = GraspClassifier.load(path, rep, self.config.precision)
+            expected = self.config.weights_sha256.get(rep)
+            clf = GraspClassifier.load(path, rep, self.config.precision, expected)
             # One forward pass so the first request does not pay for oneDNN's kernel set-up.
             clf.score(np.zeros((2, clf.net.channels, clf.net.size, clf.net.size), np.uint8))
             self.classifiers[rep] = clf
-            self.model_ids[rep] = f"{rep}-channel LeNet {clf.precision} sha256:{sha256(path)[:16]}"
+            self.model_ids[rep] = (
+                f"{rep}-channel LeNet {clf.precision} sha256:{clf.meta['sha256'][:16]}"
+            )
 
     def detect(self, req: DetectRequest, deadline: Deadline = NO_DEADLINE) -> DetectResult:
         clf = self.classifiers.get(req.representation)

@@ -21,6 +21,8 @@ class DetectionSettings(ServerSettings):
     representations: str = "15,3"
     weights_15: str | None = None  # default: the shipped model
     weights_3: str | None = None
+    weights_15_sha256: str | None = None  # checked before a custom weights file is loaded
+    weights_3_sha256: str | None = None
 
 
 def build_server(settings: DetectionSettings) -> ServiceServer:
@@ -35,6 +37,11 @@ def build_server(settings: DetectionSettings) -> ServiceServer:
             representations=reps,
             weights=weights,
             precision=settings.precision,
+            weights_sha256={
+                rep: h
+                for rep, h in (("15", settings.weights_15_sha256), ("3", settings.weights_3_sha256))
+                if h
+            },
         )
     )
     return ServiceServer(detection_service(detector, settings.max_points), settings)

@@ -269,6 +269,7 @@ def robot_service(core: RobotCore) -> ServiceDef:
         full_name=FULL_NAME,
         short_name="robot",
         description="A simulated Baxter (pybullet) clearing a tray of poured objects.",
+        token_required_beyond_loopback=True,
         startup=core.load,
         methods=[
             m(

@@ -254,7 +254,13 @@ def cmd_bench_clutter(args: argparse.Namespace) -> int:
     from graspd.clutter import ClutterRunner, summary_png
 
     runner = ClutterRunner(
-        _clutter_config(args, detection=args.detection, planner=args.planner, robot=args.robot)
+        _clutter_config(
+            args,
+            detection=args.detection,
+            planner=args.planner,
+            robot=args.robot,
+            robot_token=os.environ.get("GRASPD_ROBOT_TOKEN") or None,
+        )
     )
     try:
         summary = runner.run()

@@ -55,6 +55,7 @@ class ClutterConfig:
     detection: str = "127.0.0.1:50051"
     planner: str = "127.0.0.1:50052"
     robot: str = "127.0.0.1:50053"
+    robot_token: str | None = None  # the robot service's bearer token, when it has one
     num_samples: int = 500
     # GPD hands the planner the grasps its classifier calls positive (paper, section V-D:
     # "hundreds of grasp candidates"): the best max_grasps of those scoring at least min_score.
@@ -94,7 +95,7 @@ class ClutterRunner:
         c = config
         self.detection = DetectionClient(c.detection, timeout_s=c.timeout_s)
         self.planner = PlannerClient(c.planner, timeout_s=c.timeout_s)
-        self.robot = RobotClient(c.robot, timeout_s=c.timeout_s)
+        self.robot = RobotClient(c.robot, timeout_s=c.timeout_s, token=c.robot_token)
         self.first_capture: robot_pb2.CaptureResponse | None = None
         # The robot session survives a runner restart: a killed runner's successor continues
         # it instead of waiting for its lease to run out.
