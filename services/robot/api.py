@@ -181,6 +181,7 @@ class RobotCore:
             removed_object_ids=removed,
             seconds=out.wall_seconds,
             simulated_seconds=float(out.sim_seconds.get("total", 0.0)),
+            collided_with=out.collision_with or "",
         )
 
     def get_state(self, msg: robot_pb2.GetStateRequest, deadline: Deadline):

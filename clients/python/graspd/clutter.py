@@ -248,6 +248,7 @@ class ClutterRunner:
             outcome="success" if out.success else "failure",
             failure_cause=cause,
             robot_cause=robot_pb2.FailureCause.Name(out.failure_cause),
+            collided_with=out.collided_with or None,
             object_id=out.object_id or None,
             object_name=out.object_name or None,
             grasp={
@@ -265,7 +266,7 @@ class ClutterRunner:
             simulated_seconds=out.simulated_seconds,
             _removed=list(out.removed_object_ids),
         )
-        return rec, (out.object_name, cause)
+        return rec, (out.object_name or None, cause)
 
 
 def summarize(records: list[dict]) -> dict:
