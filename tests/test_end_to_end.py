@@ -112,3 +112,50 @@ def test_killed_runner_resumes_without_losing_or_repeating(services, tmp_path):
     for rnd in (0, 1):
         n = [a for r, a in keys if r == rnd]
         assert n == list(range(len(n))), f"round {rnd} lost an attempt"
+
+
+@pytest.mark.parametrize("victim", ["detection", "robot"])
+def test_a_service_killed_mid_round_is_waited_for(tmp_path, victim):
+    """SIGKILL one service during a round and start it again on the same ports: the runner
+    waits and retries; a restarted robot has lost the scene, so the round is redone. Either
+    way every attempt is recorded exactly once."""
+    from graspd.processes import free_port
+
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    ports = {n: (free_port(), free_port()) for n in ("detection", "planner", "robot")}
+    with ExitStack() as stack:
+        procs = {
+            n: stack.enter_context(
+                service_process(n, log_path=logs / f"{n}.log", grpc_port=g, http_port=h)
+            )
+            for n, (g, h) in ports.items()
+        }
+        runner = subprocess.Popen(
+            _bench(procs, tmp_path / "out", 1),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        # Kill it once the first attempt is done: the round is under way and has a scene.
+        seen = ""
+        while "attempt 0:" not in seen:
+            line = runner.stdout.readline()
+            assert line, "the runner stopped before its first attempt"
+            seen += line
+        os.kill(procs[victim].pid, signal.SIGKILL)
+        time.sleep(2.0)
+        g, h = ports[victim]
+        stack.enter_context(
+            service_process(victim, log_path=logs / f"{victim}2.log", grpc_port=g, http_port=h)
+        )
+        out, _ = runner.communicate(timeout=600)
+        out = seen + out
+    assert runner.returncode == 0, out[-3000:]
+    assert f"{victim} service unavailable" in out
+    if victim == "robot":
+        assert "redoing it" in out
+    records = read_results(tmp_path / "out" / "results.jsonl")
+    assert [r["round"] for r in records if r["type"] == "round"] == [0]
+    keys = [r["attempt"] for r in records if r["type"] == "attempt"]
+    assert keys == list(range(len(keys))) and keys

@@ -76,9 +76,18 @@ class ClutterConfig:
     no_grasp_limit: int = 3
     same_failure_limit: int = 3
     timeout_s: float = 120.0
+    retry_for_s: float = 180.0  # how long a service may be unavailable before the run fails
+    round_retries: int = 3
 
     def round_seed(self, index: int) -> int:
         return self.seed * 1000 + index
+
+
+RETRYABLE = ("UNAVAILABLE",)
+
+
+class RoundInterrupted(Exception):
+    """The robot lost its scene (it restarted): the round is redone from its start."""
 
 
 def read_results(path: Path) -> list[dict]:
@@ -97,6 +106,7 @@ class ClutterRunner:
         self.planner = PlannerClient(c.planner, timeout_s=c.timeout_s)
         self.robot = RobotClient(c.robot, timeout_s=c.timeout_s, token=c.robot_token)
         self.first_capture: robot_pb2.CaptureResponse | None = None
+        self._robot_interrupted = False
         # The robot session survives a runner restart: a killed runner's successor continues
         # it instead of waiting for its lease to run out.
         self.session_path = self.out / "robot_session.json"
@@ -106,6 +116,43 @@ class ClutterRunner:
     def close(self) -> None:
         for c in (self.detection, self.planner, self.robot):
             c.close()
+
+    def _retry(self, service: str, fn, *args, robot_state_lost_ok: bool = False):
+        """Call fn; while the service is unavailable (down, restarting) say so, wait with
+        exponential backoff and try again, up to ``retry_for_s``. A robot that comes back
+        without our session has lost its scene: RoundInterrupted."""
+        from graspd.rpc import GraspdError
+
+        delay, waited = 0.5, 0.0
+        while True:
+            try:
+                return fn(*args)
+            except GraspdError as exc:
+                if (
+                    service == "robot"
+                    and exc.code == "FAILED_PRECONDITION"
+                    and (waited > 0 or "not the robot's session" in exc.message)
+                ):
+                    # A restarted robot knows neither our session nor our scene.
+                    raise RoundInterrupted(f"robot came back without the scene: {exc}") from exc
+                if exc.code not in RETRYABLE or waited >= self.config.retry_for_s:
+                    raise
+                log.warning("%s service unavailable (%s); retrying in %.1f s", service, exc, delay)
+                print(f"{service} service unavailable; retrying in {delay:.1f} s", flush=True)
+                time.sleep(delay)
+                waited += delay
+                delay = min(2 * delay, 8.0)
+                if service == "robot" and not robot_state_lost_ok:
+                    # Whatever the robot was doing, its scene may be gone once it is back.
+                    self._robot_interrupted = True
+
+    def _robot_call(self, fn, *args):
+        out = self._retry("robot", fn, *args)
+        if self._robot_interrupted:
+            # The robot was unreachable for a while: a restart loses the scene, and even an
+            # answer after the outage may be from a fresh one. Redo the round.
+            raise RoundInterrupted("the robot service was unavailable during the round")
+        return out
 
     def finished_rounds(self) -> set[tuple[str, int]]:
         return {
@@ -121,7 +168,17 @@ class ClutterRunner:
         for index in range(self.config.rounds):
             if (self.config.scenario, index) in done:
                 continue
-            lines = self.run_round(index)
+            for _ in range(self.config.round_retries + 1):
+                try:
+                    lines = self.run_round(index)
+                    break
+                except RoundInterrupted as exc:
+                    log.warning("round %d interrupted (%s): redoing it from its start", index, exc)
+                    print(f"round {index} interrupted ({exc}); redoing it", flush=True)
+            else:
+                raise RuntimeError(
+                    f"round {index} interrupted {self.config.round_retries + 1} times"
+                )
             existing = self.results_path.read_text() if self.results_path.is_file() else ""
             write_atomic(self.results_path, existing + "".join(json.dumps(x) + "\n" for x in lines))
         summary = summarize(read_results(self.results_path))
@@ -132,7 +189,8 @@ class ClutterRunner:
         c = self.config
         seed = c.round_seed(index)
         t_round = time.perf_counter()
-        reset = self.robot.reset(seed)
+        self._robot_interrupted = False
+        reset = self._retry("robot", self.robot.reset, seed, robot_state_lost_ok=True)
         write_atomic(self.session_path, json.dumps({"session_id": reset.session_id}))
         objects = {o.id: o.name for o in reset.objects}
         attempts: list[dict] = []
@@ -141,13 +199,19 @@ class ClutterRunner:
         same_failure: Counter = Counter()
         end = "max_attempts"
         for attempt in range(c.max_attempts):
-            state = self.robot.state()
+            state = self._robot_call(self.robot.state)
             left = [o for o in state.objects if o.in_tray]
             if not left:
                 end = "tray_empty"
                 break
             rec, cause_key = self.attempt(index, seed, attempt, state)
             attempts.append(rec)
+            print(
+                f"{c.scenario} round {index} attempt {attempt}: {rec['outcome']}"
+                + (f" ({rec['failure_cause']})" if rec["failure_cause"] else "")
+                + (f" {rec['object_name']}" if rec.get("object_name") else ""),
+                flush=True,
+            )
             removed.update(rec.pop("_removed"))
             if rec["outcome"] == "no_feasible_plan":
                 no_grasp += 1
@@ -164,7 +228,7 @@ class ClutterRunner:
                     end = "same_failure_3_times"
                     break
         else:
-            if not [o for o in self.robot.state().objects if o.in_tray]:
+            if not [o for o in self._robot_call(self.robot.state).objects if o.in_tray]:
                 end = "tray_empty"
         executed = [a for a in attempts if a["outcome"] != "no_feasible_plan"]
         successes = sum(a["outcome"] == "success" for a in executed)
@@ -190,7 +254,7 @@ class ClutterRunner:
         c = self.config
         secs: dict[str, float] = {}
         t = time.perf_counter()
-        cap = self.robot.capture(c.scenario)
+        cap = self._robot_call(self.robot.capture, c.scenario)
         secs["robot_capture"] = time.perf_counter() - t
         if self.first_capture is None:
             self.first_capture = cap
@@ -202,13 +266,15 @@ class ClutterRunner:
             setattr(req.hand, name, value)
         req.params.seed = seed * 100 + attempt
         t = time.perf_counter()
-        det = self.detection.detect_request(req)
+        det = self._retry("detection", self.detection.detect_request, req)
         secs["detection"] = time.perf_counter() - t
         t = time.perf_counter()
-        plans = self.planner.plan(
+        plans = self._retry(
+            "planner",
+            self.planner.plan,
             planning_pb2.PlanGraspsRequest(
                 grasps=det.grasps, cloud=cap.cloud.cloud, joint_state=state.joint_state
-            )
+            ),
         )
         secs["planner"] = time.perf_counter() - t
         rec = {
@@ -240,7 +306,7 @@ class ClutterRunner:
             return rec, (None, "no_feasible_plan")
         best = plans.plans[0]
         t = time.perf_counter()
-        out = self.robot.execute(best)
+        out = self._robot_call(self.robot.execute, best)
         secs["robot_execute"] = time.perf_counter() - t
         g = best.grasp
         cause = None if out.success else ROBOT_CAUSE.get(out.failure_cause, "perception")
