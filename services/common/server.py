@@ -70,6 +70,9 @@ class ServerSettings(BaseSettings):
     grpc_workers: int = 8
     max_message_bytes: int = 100 * MiB
     shutdown_grace_s: float = 10.0
+    # After SIGTERM, health reports NOT_SERVING for this long while calls are still taken,
+    # so load balancers and clients see it before the port closes.
+    shutdown_delay_s: float = 1.0
     log_level: str = "info"
     # A bearer token every RPC must carry (gRPC metadata or HTTP header
     # "authorization: Bearer <token>"); health, readiness, metrics and docs stay open.
@@ -245,6 +248,8 @@ class ServiceServer:
         grace = self.settings.shutdown_grace_s if grace_s is None else grace_s
         self._stopping.set()
         self._set_health(False)
+        if grace_s is None and self.settings.shutdown_delay_s > 0:
+            time.sleep(self.settings.shutdown_delay_s)
         if self._uvicorn is not None:
             self._uvicorn.should_exit = True
         if self._grpc is not None:
