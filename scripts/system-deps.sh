@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # open3d's wheel links libusb-1.0 (for RealSense support) and libgomp; a bare Debian lacks the
-# first. Install what is missing; quiet when everything is present.
+# first. The Node.js client's test needs node and npm. Install what is missing; quiet when
+# everything is present.
 set -euo pipefail
 missing=()
 ldconfig -p | grep -q 'libusb-1.0.so.0' || missing+=(libusb-1.0-0)
 ldconfig -p | grep -q 'libgomp.so.1' || missing+=(libgomp1)
+command -v node >/dev/null || missing+=(nodejs)
+command -v npm >/dev/null || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "installing system libraries: ${missing[*]}"
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
