@@ -24,8 +24,13 @@ ROUND_ATTEMPTS = "3"
 def services(tmp_path_factory):
     logs = tmp_path_factory.mktemp("logs")
     with ExitStack() as stack:
+        # Each test's runner is a new client: a short lease lets it take the robot over from
+        # the previous test's finished runner.
+        flags = {"robot": ("--lease-s", "2")}
         yield {
-            name: stack.enter_context(service_process(name, log_path=logs / f"{name}.log"))
+            name: stack.enter_context(
+                service_process(name, *flags.get(name, ()), log_path=logs / f"{name}.log")
+            )
             for name in ("detection", "planner", "robot")
         }
 
@@ -89,12 +94,12 @@ def test_one_short_round_end_to_end(services, tmp_path):
 
 def test_killed_runner_resumes_without_losing_or_repeating(services, tmp_path):
     cmd = _bench(services, tmp_path, 2)
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=open(tmp_path / "err", "w"))
     results = tmp_path / "results.jsonl"
     t0 = time.monotonic()
     # Wait until round 0 is committed, then kill the runner in the middle of round 1.
     while not any(r["type"] == "round" for r in read_results(results)):
-        assert proc.poll() is None, "runner ended before a round was recorded"
+        assert proc.poll() is None, (tmp_path / "err").read_text()[-2000:]
         assert time.monotonic() - t0 < 400
         time.sleep(0.2)
     time.sleep(2.0)

@@ -18,8 +18,9 @@ def evaluate(
     representation: str = "15",
     objects: set[str] | None = None,
     precision: str = "auto",
+    expected_sha256: str | None = None,
 ) -> dict:
-    clf = GraspClassifier.load(weights, representation, precision)
+    clf = GraspClassifier.load(weights, representation, precision, expected_sha256)
     data = load_split(data_dir, split, clf.representation, objects)
     scores = clf.score(data.images)
     result = summary(scores, data.labels)
