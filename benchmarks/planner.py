@@ -8,7 +8,10 @@ IK: --ik-poses poses from forward kinematics of uniform random joint vectors wit
 The time is the median over --repeat runs of solving the first 1,000 poses (after a warm-up).
 
 Plan: plan_grasps for --grasps grasps on the boxes of a seeded synthetic tray scene of
---points points (services/planner/scenes.py), median over --repeat runs after a warm-up.
+--points points (services/planner/scenes.py), median over --repeat runs after a warm-up;
+plan_stage_seconds are the medians of PlanResult.seconds (collision_gripper: the gripper's
+approach sweep, included in collision). Wall-clock figures are the targets; the *_cpu_*
+figures (process CPU time) and load_average_1min help read them on a shared machine.
 """
 
 from __future__ import annotations
@@ -50,14 +53,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def _median_seconds(fn, repeat: int) -> tuple[float, list[float]]:
+def _median_seconds(fn, repeat: int) -> tuple[float, list[float], float, list]:
+    """Median wall-clock seconds over ``repeat`` runs after a warm-up, the runs, the median
+    process CPU seconds (less sensitive to other jobs on a shared machine) and the results."""
     fn()  # warm-up
-    runs = []
+    runs, cpu, results = [], [], []
     for _ in range(max(1, repeat)):
-        t = time.perf_counter()
-        fn()
+        t, c = time.perf_counter(), time.process_time()
+        results.append(fn())
         runs.append(time.perf_counter() - t)
-    return statistics.median(runs), runs
+        cpu.append(time.process_time() - c)
+    return statistics.median(runs), runs, statistics.median(cpu), results
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,16 +79,18 @@ def main(argv: list[str] | None = None) -> int:
     good = (pos_err <= 1e-3) & (rot_err <= np.deg2rad(0.5)) & arm.within_limits(sol.q)
     solved = np.bincount(sol.pose_index[good], minlength=args.ik_poses) > 0
     n_time = min(1000, args.ik_poses)
-    ik_s, ik_runs = _median_seconds(lambda: ik.solve(r[:n_time], p[:n_time]), args.repeat)
+    ik_s, ik_runs, ik_cpu, _ = _median_seconds(
+        lambda: ik.solve(r[:n_time], p[:n_time]), args.repeat
+    )
 
     scene = tray_scene(args.points, args.boxes, seed=args.seed)
     grasps = box_grasps(scene, args.grasps, seed=args.seed + 1)
     params = PlannerParams()
     result = plan_grasps(grasps, scene.points, Q_NOW, params)
-    plan_s, plan_runs = _median_seconds(
+    plan_s, plan_runs, plan_cpu, runs = _median_seconds(
         lambda: plan_grasps(grasps, scene.points, Q_NOW, params), args.repeat
     )
-    stages = plan_grasps(grasps, scene.points, Q_NOW, params).seconds
+    stages = {k: statistics.median(run.seconds[k] for run in runs) for k in runs[0].seconds}
     out = {
         "ik_poses": args.ik_poses,
         "ik_free_samples": args.free_samples,
@@ -92,15 +100,19 @@ def main(argv: list[str] | None = None) -> int:
         "ik_solutions_per_pose_median": float(np.median(sol.counts())),
         "ik_seconds_per_1000_poses": ik_s * 1000.0 / n_time,
         "ik_runs_s": ik_runs,
+        "ik_cpu_seconds_per_1000_poses": ik_cpu * 1000.0 / n_time,
         "plan_grasps": args.grasps,
         "plan_cloud_points": len(scene.points),
         "plan_seconds": plan_s,
         "plan_runs_s": plan_runs,
+        "plan_cpu_seconds": plan_cpu,
         "plan_stage_seconds": stages,
         "plans": len(result.plans),
         "pruned": result.pruned,
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python "
         f"{platform.python_version()}",
+        # other jobs on a shared machine slow every figure above; this says how busy it was
+        "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
     }
     if args.json:
         print(json.dumps(out))

@@ -185,19 +185,43 @@ def _mat(m: np.ndarray, v: Vec) -> Vec:
     so most entries are 0 or +-1 (to 1e-11: the URDF writes 1.57079632679): those are skipped
     or added without a multiplication, which is most of this module's arithmetic saved."""
     out = []
-    for i in range(3):
+    for row in _mat_plan(m):
         acc = None
-        for j in range(3):
-            c = m[i, j]
-            if abs(c) < 1e-10:
-                continue
-            if abs(abs(c) - 1.0) < 1e-15:
-                term = v[j] if c > 0 else -v[j]
+        for j, c in row:
+            if c == 1.0:
+                term = v[j]
+            elif c == -1.0:
+                term = -v[j]
             else:
                 term = c * v[j]
             acc = term if acc is None else acc + term
         out.append(np.zeros_like(v[0]) if acc is None else acc)
     return tuple(out)  # type: ignore[return-value]
+
+
+_MAT_PLANS: dict[bytes, tuple] = {}
+
+
+def _mat_plan(m: np.ndarray) -> tuple:
+    """Per row of m, the (column, coefficient) terms _mat computes: entries within 1e-10 of 0
+    left out, entries within 1e-15 of +-1 as exactly +-1. Worked out once per matrix (the
+    same few joint-origin rotations every call) instead of per call."""
+    key = np.ascontiguousarray(m, dtype=np.float64).tobytes()
+    plan = _MAT_PLANS.get(key)
+    if plan is None:
+        rows = []
+        for i in range(3):
+            row = []
+            for j in range(3):
+                c = float(m[i, j])
+                if abs(c) < 1e-10:
+                    continue
+                if abs(abs(c) - 1.0) < 1e-15:
+                    c = 1.0 if c > 0 else -1.0
+                row.append((j, c))
+            rows.append(tuple(row))
+        plan = _MAT_PLANS[key] = tuple(rows)
+    return plan
 
 
 def _mat_t(m: np.ndarray, v: Vec) -> Vec:

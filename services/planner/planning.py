@@ -16,7 +16,14 @@ plan_grasps follows the paper's section V-D, batched over all grasps:
    along the approach (IK followed on the same free value and branch) and at the lift against
    the cloud, the table/tray and the robot's body, and itself. Grasps with no clear solution
    are pruned ("collision"; "no_ik" when the pre-grasp or lift pose had no solution on any of
-   its solutions' branches).
+   its solutions' branches). A grasp's plan is its nearest solution that passes.
+   How it is made fast, with the same answers (tests/test_planner_collision.py compares each
+   shortcut with the direct test): the gripper's whole approach is checked at once against a
+   distance grid of the swept gripper in its own frame (gripper_sweep.py); solutions are
+   followed in growing chunks and tested one rank at a time, each grasp stopping at its first
+   clear one (_first_clear_rows); the body and the table/tray are distance grids too
+   (collision.StaticObstacles); self-collision tests only the sphere pairs of rigid blocks
+   whose bounding spheres meet.
 5. Averaging (averaging.py): each surviving grasp's position becomes the mean of the similar
    survivors'. The averaged grasp is re-solved on its solution's branch and re-checked; if it
    fails, the grasp keeps its own position (Plan.averaged says which).
@@ -35,9 +42,9 @@ from services.planner import gripper
 from services.planner.averaging import averaged_positions
 from services.planner.collision import (
     ClosingRegions,
+    StaticObstacles,
     VoxelObstacles,
     spheres_hit_boxes,
-    spheres_hit_spheres,
 )
 from services.planner.collision_model import (
     GROUP_PAIRS,
@@ -49,6 +56,7 @@ from services.planner.collision_model import (
     body_model,
     gripper_dimensions,
 )
+from services.planner.gripper_sweep import GripperSweep
 from services.planner.ik import ArmIk, IkParams
 from services.planner.inputs import (
     GraspBatch,
@@ -103,8 +111,13 @@ class Planner:
         self.gripper = _symmetrized(fine.subset(fine.frame == TOOL_FRAME))
         self.self_gripper = _coarse_gripper()
         self.body = body_model(self.arm)
+        self.body_grid = StaticObstacles(
+            self.body.box_lo, self.body.box_hi, self.body.sphere_centres, self.body.sphere_radii
+        )
+        self._scenes: dict[tuple, StaticObstacles] = {}
         self.dims = gripper_dimensions(self.arm, finger_slot_offset)
         self._iks: dict[IkParams, ArmIk] = {}
+        self._sweeps: dict[tuple, GripperSweep] = {}
         # sphere index pairs for self-collision: arm links + coarse gripper (group 7)
         self_set = _concat(self.arm_links, self.self_gripper)
         self.self_set = self_set
@@ -114,6 +127,10 @@ class Planner:
             pi.append(np.repeat(ia, len(ib)))
             pj.append(np.tile(ib, len(ia)))
         self.pair_i, self.pair_j = np.concatenate(pi), np.concatenate(pj)
+        self._self_blocks()
+        # the default parameters' grids now, so the first plan does not wait for them
+        self.sweep(PlannerParams())
+        self.scene_obstacles(PlannerParams())
         self.body_rows = np.flatnonzero(
             np.isin(self_set.group, GROUPS_VS_BODY)
             & ~np.isin(np.array(self_set.part), PARTS_NOT_VS_BODY)
@@ -126,66 +143,102 @@ class Planner:
 
     # -- placement of sphere sets -------------------------------------------------------------
 
-    def _place(self, spheres: SphereSet, q: np.ndarray) -> np.ndarray:
-        """(C, 7) configurations -> (C, S, 3) sphere centres in the base frame."""
+    def _frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(C, 7) configurations -> frames F0..F6 and the tool: (C, 8, 3, 3), (C, 8, 3)."""
         rots, poss = joint_frames(self.arm, q)
         t = self.arm.tool
         rots = np.concatenate([rots, (rots[:, 6] @ t[:3, :3])[:, None]], axis=1)
         poss = np.concatenate([poss, (poss[:, 6] + rots[:, 6] @ t[:3, 3])[:, None]], axis=1)
-        r = rots[:, spheres.frame]
-        return np.einsum("csij,sj->csi", r, spheres.centres) + poss[:, spheres.frame]
+        return rots, poss
 
     @staticmethod
-    def _place_tool(spheres: SphereSet, rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
-        """(C, 3, 3), (C, 3) tool poses -> (C, S, 3)."""
-        return np.einsum("cij,sj->csi", rot, spheres.centres) + pos[:, None, :]
+    def _place_in(spheres: SphereSet, rots: np.ndarray, poss: np.ndarray) -> np.ndarray:
+        """Frames from _frames -> (C, S, 3) sphere centres in the base frame."""
+        r = rots[:, spheres.frame]  # (C, S, 3, 3)
+        c = spheres.centres
+        # R c as a sum of R's columns: faster than einsum for these shapes
+        return (
+            r[..., 0] * c[:, 0, None]
+            + r[..., 1] * c[:, 1, None]
+            + r[..., 2] * c[:, 2, None]
+            + poss[:, spheres.frame]
+        )
+
+    def sweep(self, params: PlannerParams) -> GripperSweep:
+        """The gripper's approach-sweep grid for these parameters (built once, then cached)."""
+        back = _approach_samples(params)
+        reach = 0.5 * params.voxel_size * np.sqrt(3.0) + params.collision_margin
+        key = (tuple(back.tolist()), round(reach, 9))
+        if key not in self._sweeps:
+            if len(self._sweeps) >= 4:
+                self._sweeps.pop(next(iter(self._sweeps)))
+            self._sweeps[key] = GripperSweep(self.gripper, back, reach)
+        return self._sweeps[key]
+
+    def scene_obstacles(
+        self, params: PlannerParams
+    ) -> tuple[np.ndarray, np.ndarray, StaticObstacles]:
+        """The table and tray boxes (lo (B, 3), hi (B, 3)) and their grid (cached)."""
+        boxes = [b for _, b in params.scene.boxes()]
+        lo = np.array([b.lo for b in boxes]).reshape(-1, 3)
+        hi = np.array([b.hi for b in boxes]).reshape(-1, 3)
+        key = tuple(np.r_[lo.ravel(), hi.ravel()].tolist())
+        if key not in self._scenes:
+            if len(self._scenes) >= 4:
+                self._scenes.pop(next(iter(self._scenes)))
+            self._scenes[key] = StaticObstacles(lo, hi)
+        return lo, hi, self._scenes[key]
 
     # -- checks ---------------------------------------------------------------------------------
 
-    def _gripper_clear(self, rot, pos, obstacles, regions, scene_lo, scene_hi, params):
-        """(G,) True where the gripper is clear at the grasp and along the approach.
-
-        The grasp pose is tested first; the approach samples (every approach_step back to the
-        pre-grasp) only for the grasps still clear."""
-        g = len(pos)
-        steps = int(np.ceil(params.pregrasp_distance / params.approach_step - 1e-9))
-        back = np.linspace(0.0, params.pregrasp_distance, steps + 1)  # 0 = at the grasp
-        clear = self._gripper_clear_at(
-            rot, pos, np.arange(g), back[:1], obstacles, regions, scene_lo, scene_hi, params
+    def _gripper_clear(self, rot, pos, obstacles, region_lo, region_hi, scene_lo, scene_hi, params):
+        """(G,) True where the gripper is clear at the grasp and at every approach_step back to
+        the pre-grasp, against the cloud (the grasp's closing region left out) and the scene
+        boxes (gripper_sweep.py: the same answer as testing every sphere at every sample)."""
+        return self.sweep(params).clear(
+            obstacles,
+            rot,
+            pos,
+            region_lo,
+            region_hi,
+            params.collision_margin,
+            scene_lo,
+            scene_hi,
         )
-        idx = np.flatnonzero(clear)
-        if len(idx) and len(back) > 1:
-            clear[idx] = self._gripper_clear_at(
-                rot[idx], pos[idx], idx, back[1:], obstacles, regions, scene_lo, scene_hi, params
-            )
-        return clear
 
-    def _gripper_clear_at(
-        self, rot, pos, region_index, back, obstacles, regions, scene_lo, scene_hi, params
+    def _gripper_clear_spheres(
+        self, rot, pos, obstacles, region_lo, region_hi, scene_lo, scene_hi, params
     ):
-        g, t_count = len(pos), len(back)
+        """The reference for _gripper_clear: every gripper sphere at every approach sample
+        through VoxelObstacles.hits (what the planner did before gripper_sweep.py)."""
+        g = len(pos)
+        back = _approach_samples(params)
+        t_count = len(back)
+        regions = ClosingRegions(rot, pos, region_lo, region_hi)
         poses = pos[:, None, :] - back[None, :, None] * rot[:, None, :, 2]  # (G, T, 3)
-        sc = self._place_tool(self.gripper, np.repeat(rot, t_count, 0), poses.reshape(-1, 3))
+        r = np.repeat(rot, t_count, 0)
+        sc = np.einsum("cij,sj->csi", r, self.gripper.centres) + poses.reshape(-1, 3)[:, None]
         s = len(self.gripper)
         centres = sc.reshape(-1, 3)
         radii = np.tile(self.gripper.radii + params.collision_margin, g * t_count)
         owner = np.repeat(np.arange(g), t_count * s)
         hit = spheres_hit_boxes(centres, radii, scene_lo, scene_hi)
         rest = np.flatnonzero(~hit)
-        hit[rest] = obstacles.hits(centres[rest], radii[rest], region_index[owner[rest]], regions)
+        hit[rest] = obstacles.hits(centres[rest], radii[rest], owner[rest], regions)
         return ~np.bincount(owner, weights=hit, minlength=g).astype(bool)
 
-    def _arm_clear(self, q, owner, obstacles, regions, scene_lo, scene_hi, params, lift):
+    def _arm_clear(self, q, owner, obstacles, regions, scene, params, lift):
         """(C,) True where configuration c is clear: arm links vs cloud, scene, body and self;
         at a lift also the gripper against the scene (not the cloud: it carries the object)."""
         c_count = len(q)
         margin = params.collision_margin
-        links = self._place(self.arm_links, q)  # (C, L, 3)
+        rots, poss = self._frames(q)
+        ss = self._place_in(self.self_set, rots, poss)  # (C, S, 3); the arm links come first
         l_count = len(self.arm_links)
-        centres = links.reshape(-1, 3)
+        centres = ss[:, :l_count].reshape(-1, 3)
         radii = np.tile(self.arm_links.radii + margin, c_count)
         who = np.repeat(np.arange(c_count), l_count)
-        hit = spheres_hit_boxes(centres, radii, scene_lo, scene_hi)
+        hit = scene.hits(centres, radii)
         rest = np.flatnonzero(~hit)
         hit[rest] = obstacles.hits(
             centres[rest], radii[rest], np.repeat(owner, l_count)[rest], regions
@@ -193,22 +246,63 @@ class Planner:
         bad = np.bincount(who, weights=hit, minlength=c_count) > 0
         if lift.any():
             li = np.flatnonzero(lift)
-            gs = self._place(self.gripper, q[li])
-            gh = spheres_hit_boxes(
-                gs.reshape(-1, 3), np.tile(self.gripper.radii + margin, len(li)), scene_lo, scene_hi
-            )
+            gs = self._place_in(self.gripper, rots[li], poss[li])
+            gh = scene.hits(gs.reshape(-1, 3), np.tile(self.gripper.radii + margin, len(li)))
             bad[li] |= gh.reshape(len(li), -1).any(axis=1)
         # the body and self
-        ss = self._place(self.self_set, q)  # (C, S, 3)
         sb = ss[:, self.body_rows].reshape(-1, 3)
         rb = np.tile(self.self_set.radii[self.body_rows] + margin, c_count)
-        body_hit = spheres_hit_boxes(sb, rb, self.body.box_lo, self.body.box_hi)
-        body_hit |= spheres_hit_spheres(sb, rb, self.body.sphere_centres, self.body.sphere_radii)
+        body_hit = self.body_grid.hits(sb, rb)
         bad |= body_hit.reshape(c_count, -1).any(axis=1)
-        d = ss[:, self.pair_i] - ss[:, self.pair_j]
-        reach = self.self_set.radii[self.pair_i] + self.self_set.radii[self.pair_j]
-        bad |= (np.einsum("cpi,cpi->cp", d, d) <= reach**2).any(axis=1)
+        bad |= self._self_hits(ss, rots, poss)
         return ~bad
+
+    def _self_blocks(self) -> None:
+        """Self-collision pairs grouped by rigid block (spheres of one group on one frame),
+        each block with a bounding sphere: a block pair whose bounding spheres are apart
+        cannot hold a touching sphere pair, so only the pairs of touching blocks are tested."""
+        ss = self.self_set
+        key = ss.group * 16 + ss.frame
+        blocks, block_of = np.unique(key, return_inverse=True)
+        block_of = block_of.reshape(-1)
+        self.block_frame = blocks % 16
+        centre = np.zeros((len(blocks), 3))
+        radius = np.zeros(len(blocks))
+        for b in range(len(blocks)):
+            m = block_of == b
+            lo = (ss.centres[m] - ss.radii[m, None]).min(axis=0)
+            hi = (ss.centres[m] + ss.radii[m, None]).max(axis=0)
+            centre[b] = 0.5 * (lo + hi)
+            radius[b] = (np.linalg.norm(ss.centres[m] - centre[b], axis=1) + ss.radii[m]).max()
+        self.block_centre, self.block_radius = centre, radius
+        bi, bj = block_of[self.pair_i], block_of[self.pair_j]
+        pair_key = bi * len(blocks) + bj
+        order = np.argsort(pair_key, kind="stable")
+        self.pair_i, self.pair_j = self.pair_i[order], self.pair_j[order]
+        keys, start, count = np.unique(pair_key[order], return_index=True, return_counts=True)
+        self.bpair_i, self.bpair_j = keys // len(blocks), keys % len(blocks)
+        self.bpair_start, self.bpair_count = start, count
+        self.pair_reach2 = (ss.radii[self.pair_i] + ss.radii[self.pair_j]) ** 2
+
+    def _self_hits(self, ss: np.ndarray, rots: np.ndarray, poss: np.ndarray) -> np.ndarray:
+        """(C,) True where two spheres of groups three or more joints apart touch."""
+        f = self.block_frame
+        bc = np.einsum("cbij,bj->cbi", rots[:, f], self.block_centre) + poss[:, f]
+        d = bc[:, self.bpair_i] - bc[:, self.bpair_j]
+        reach = self.block_radius[self.bpair_i] + self.block_radius[self.bpair_j]
+        cfg, bp = np.nonzero(np.einsum("cpi,cpi->cp", d, d) <= reach**2)
+        bad = np.zeros(len(ss), dtype=bool)
+        if len(cfg) == 0:
+            return bad
+        n = self.bpair_count[bp]
+        total = int(n.sum())
+        first = np.repeat(self.bpair_start[bp] - (np.cumsum(n) - n), n)
+        pair = first + np.arange(total)
+        c = np.repeat(cfg, n)
+        dd = ss[c, self.pair_i[pair]] - ss[c, self.pair_j[pair]]
+        touch = np.einsum("mi,mi->m", dd, dd) <= self.pair_reach2[pair]
+        bad[c[touch]] = True
+        return bad
 
     def _follow(self, ik, rot, pos, q_grasp, branch, params):
         """Pre-grasp ... grasp samples and the lift on each row's branch.
@@ -240,7 +334,7 @@ class Planner:
         r, k = configs.shape[:2]
         lift = np.tile(np.arange(k) == k - 1, r)
         ok = self._arm_clear(
-            configs.reshape(-1, 7), np.repeat(owner, k), obstacles, regions, *scene, params, lift
+            configs.reshape(-1, 7), np.repeat(owner, k), obstacles, regions, scene, params, lift
         )
         return ok.reshape(r, k).all(axis=1)
 
@@ -254,6 +348,65 @@ class Planner:
                 configs[idx], owner[idx], obstacles, regions, scene, params
             )
         return ik_ok, clear, configs
+
+    def _first_clear_rows(
+        self, ik, rot, pos, q, branch, flip, owner, rows, g_count, obstacles, regions, scene, params
+    ):
+        """Follow and test the candidate rows (solutions, sorted by grasp then distance) until
+        each grasp has its first clear one.
+
+        The rule (module docstring, step 4): a grasp's plan is its first row in distance order
+        that follows to the pre-grasp and lift and is clear, among its first
+        max_solutions_per_grasp rows that follow. Here rows are followed in two rounds (each
+        grasp's nearest row; then all the rows of the grasps still open) and tested one rank
+        at a time, a grasp stopping at its first clear row: the same rows come out as
+        following and testing all of them, at a fraction of the work (most grasps are settled
+        by their first row).
+
+        Returns, per row of ``rows``: configs (R, A + 1, 7) (zeros where not followed), ik_ok
+        (R,) (False where not followed) and clear (R,)."""
+        r_count = len(rows)
+        a_count = params.approach_arm_samples
+        configs = np.zeros((r_count, a_count + 1, 7))
+        ik_ok = np.zeros(r_count, dtype=bool)
+        clear = np.zeros(r_count, dtype=bool)
+        if r_count == 0:
+            return configs, ik_ok, clear
+        ro = owner[rows]
+        grasps = np.arange(g_count)
+        nxt = np.searchsorted(ro, grasps, side="left")
+        end = np.searchsorted(ro, grasps, side="right")
+        tested = np.zeros(g_count, dtype=np.int64)
+        done = np.zeros(g_count, dtype=bool)
+        quota = params.max_solutions_per_grasp
+        chunk = 1
+        while True:
+            act = np.flatnonzero(~done & (tested < quota) & (nxt < end))
+            if len(act) == 0:
+                break
+            n_take = np.minimum(chunk, end[act] - nxt[act])
+            start = np.repeat(nxt[act] - (np.cumsum(n_take) - n_take), n_take)
+            take = start + np.arange(int(n_take.sum()))  # each grasp's next rows, in order
+            nxt[act] += n_take
+            tr = rows[take]
+            c_t, ok_t = self._follow(
+                ik, _flip_rot(rot[owner[tr]], flip[tr]), pos[owner[tr]], q[tr], branch[tr], params
+            )
+            configs[take], ik_ok[take] = c_t, ok_t
+            rank = _rank_within(ro[take], ok_t)
+            for k in range(chunk):
+                sel = take[rank == k]
+                sel = sel[~done[ro[sel]] & (tested[ro[sel]] < quota)]
+                if len(sel) == 0:
+                    break
+                clear[sel] = self._configs_clear(
+                    configs[sel], ro[sel], obstacles, regions, scene, params
+                )
+                tested[ro[sel]] += 1
+                done[ro[sel[clear[sel]]]] = True
+            # the grasps left after the nearest row are few: all their rows in one more round
+            chunk = params.max_follow_solutions
+        return configs, ik_ok, clear
 
     # -- the plan ---------------------------------------------------------------------------------
 
@@ -314,7 +467,7 @@ class Planner:
 
         # nearest solutions to the reference first, max_solutions_per_grasp of them
         dist = np.linalg.norm(q - q_ref, axis=1)
-        order = np.lexsort((dist, owner))
+        order = _lexsort_owner_dist(owner, dist)
         owner, q, branch, flip, dist = (
             owner[order],
             q[order],
@@ -328,9 +481,7 @@ class Planner:
         # 4. collisions
         t = time.perf_counter()
         obstacles = VoxelObstacles(cloud, params.voxel_size)
-        scene = [b for _, b in params.scene.boxes()]
-        scene_lo = np.array([b.lo for b in scene]).reshape(-1, 3)
-        scene_hi = np.array([b.hi for b in scene]).reshape(-1, 3)
+        scene_lo, scene_hi, scene_grid = self.scene_obstacles(params)
         region_lo, region_hi = gripper.closing_region(
             self.dims.open_gap, 0.5 * params.voxel_size, self.dims.palm_z
         )
@@ -342,24 +493,32 @@ class Planner:
                 rot[candidates],
                 pos[candidates],
                 obstacles,
-                ClosingRegions(rot[candidates], pos[candidates], region_lo, region_hi),
+                region_lo,
+                region_hi,
                 scene_lo,
                 scene_hi,
                 params,
             )
+        seconds["collision_gripper"] = time.perf_counter() - t
         # pre-grasp, approach and lift on each solution's branch, for the nearest
         # max_follow_solutions; then collisions for the nearest max_solutions_per_grasp of
         # those that made it
         rows = np.flatnonzero(grip_ok[owner])
-        row_rot = _flip_rot(rot[owner[rows]], flip[rows])
-        configs, ik_ok = self._follow(ik, row_rot, pos[owner[rows]], q[rows], branch[rows], params)
-        test = ik_ok & (_rank_within(owner[rows], ik_ok) < params.max_solutions_per_grasp)
-        clear = np.zeros(len(rows), dtype=bool)
-        ti = np.flatnonzero(test)
-        if len(ti):
-            clear[ti] = self._configs_clear(
-                configs[ti], owner[rows[ti]], obstacles, regions, (scene_lo, scene_hi), params
-            )
+        configs, ik_ok, clear = self._first_clear_rows(
+            ik,
+            rot,
+            pos,
+            q,
+            branch,
+            flip,
+            owner,
+            rows,
+            len(gi),
+            obstacles,
+            regions,
+            scene_grid,
+            params,
+        )
         seconds["collision"] = time.perf_counter() - t
         good_rows = rows[clear]
         best = np.full(len(gi), -1, dtype=np.int64)
@@ -399,8 +558,16 @@ class Planner:
                 ok_m &= self.arm.within_limits(q_m, params.joint_limit_margin)
                 ok_m &= np.abs(q_m - q[r_m]).max(axis=1) <= params.max_joint_step
                 m_regions = ClosingRegions(m_rot, m_pos, region_lo, region_hi)
-                ok_m &= self._gripper_clear(
-                    m_rot, m_pos, obstacles, m_regions, scene_lo, scene_hi, params
+                idx = np.flatnonzero(ok_m)
+                ok_m[idx] = self._gripper_clear(
+                    m_rot[idx],
+                    m_pos[idx],
+                    obstacles,
+                    region_lo,
+                    region_hi,
+                    scene_lo,
+                    scene_hi,
+                    params,
                 )
                 idx = np.flatnonzero(ok_m)
                 if len(idx):
@@ -413,7 +580,7 @@ class Planner:
                         idx,
                         obstacles,
                         m_regions,
-                        (scene_lo, scene_hi),
+                        scene_grid,
                         params,
                     )
                     use = idx[ik_ok2 & clear2]
@@ -458,6 +625,21 @@ class Planner:
         ]
         seconds["total"] = time.perf_counter() - t0
         return PlanResult(plans, pruned, n, seconds)
+
+
+def _approach_samples(params: PlannerParams) -> np.ndarray:
+    """Distances back from the grasp (m) at which the gripper is tested: 0 = at the grasp, then
+    every approach_step (or a little less) to pregrasp_distance."""
+    steps = int(np.ceil(params.pregrasp_distance / params.approach_step - 1e-9))
+    return np.linspace(0.0, params.pregrasp_distance, steps + 1)
+
+
+def _lexsort_owner_dist(owner: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """np.lexsort((dist, owner)) as two stable sorts, the owner one on a small integer type
+    (radix sort): the same order, in half the time."""
+    by_dist = np.argsort(dist, kind="stable")
+    small = np.uint16 if len(owner) == 0 or owner.max() < 65535 else np.int64
+    return by_dist[np.argsort(owner[by_dist].astype(small), kind="stable")]
 
 
 def _rank_within(owner: np.ndarray, mask: np.ndarray) -> np.ndarray:
