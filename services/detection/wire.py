@@ -24,6 +24,9 @@ REPRESENTATION_OF = {
     detection_pb2.IMAGE_REPRESENTATION_KAPPLER: "kappler",
 }
 ENUM_OF = {v: k for k, v in REPRESENTATION_OF.items() if k}
+MAX_SAMPLES = 20_000
+MAX_ORIENTATIONS = 64
+MAX_HAND_M = 0.5
 _HAND_FIELDS = {
     "finger_width_m": "finger_width",
     "outer_diameter_m": "outer_diameter",
@@ -57,6 +60,7 @@ def decode_request(
     if not msg.HasField("cloud"):
         raise InvalidArgumentError(f"{f}cloud", "is required")
     cols = wire.decode_point_cloud(msg.cloud.cloud, f"{f}cloud.cloud", max_points)
+    wire.check_extent(cols["points"], f"{f}cloud.cloud.data")
     vps = msg.cloud.viewpoints
     viewpoints = wire.vectors_from(v.position for v in vps) if len(vps) else None
     if viewpoints is not None and not np.isfinite(viewpoints).all():
@@ -88,13 +92,22 @@ def decode_request(
     hand = _hand(msg, f)
     p = msg.params
     kwargs: dict = {}
-    if p.HasField("num_samples"):
-        kwargs["num_samples"] = p.num_samples
-    if p.HasField("num_orientations"):
-        kwargs["num_orientations"] = p.num_orientations
+    # Bounds keep one request from occupying the server for minutes.
+    for name, limit in (("num_samples", MAX_SAMPLES), ("num_orientations", MAX_ORIENTATIONS)):
+        if p.HasField(name):
+            value = getattr(p, name)
+            if value > limit:
+                raise InvalidArgumentError(
+                    f"{f}params.{name}", f"must be at most {limit}, got {value}"
+                )
+            kwargs[name] = value
     if p.HasField("seed"):
         kwargs["seed"] = int(p.seed)
     if p.HasField("voxel_size_m"):
+        if not 0.0005 <= p.voxel_size_m <= 0.05:
+            raise InvalidArgumentError(
+                f"{f}params.voxel_size_m", f"must lie in [0.0005, 0.05] m, got {p.voxel_size_m}"
+            )
         kwargs["voxel_size"] = p.voxel_size_m
     if p.HasField("workspace"):
         kwargs["workspace"] = _box(p.workspace, f"{f}params.workspace")
@@ -139,6 +152,10 @@ def _region(msg, f: str, n_points: int) -> GraspRegion | None:
         return GraspRegion(indices=idx)
     if which == "sample_points":
         pts = wire.vectors_from(r.sample_points.points)
+        if len(pts) > MAX_SAMPLES:
+            raise InvalidArgumentError(
+                f"{f}region.sample_points.points", f"at most {MAX_SAMPLES} points, got {len(pts)}"
+            )
         if len(pts) == 0:
             raise InvalidArgumentError(f"{f}region.sample_points.points", "is empty")
         if not np.isfinite(pts).all():
@@ -155,6 +172,10 @@ def _hand(msg, f: str) -> HandGeometry:
         for proto, core in _HAND_FIELDS.items()
         if msg.hand.HasField(proto)
     }
+    for core, value in values.items():
+        if not value <= MAX_HAND_M:  # also catches NaN
+            proto = {c: p for p, c in _HAND_FIELDS.items()}[core]
+            raise InvalidArgumentError(f"{f}hand.{proto}", f"must be at most {MAX_HAND_M} m")
     try:
         return HandGeometry(**values)
     except InvalidArgumentError as exc:

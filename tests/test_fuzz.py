@@ -1,0 +1,35 @@
+"""A short structured fuzzing pass of every service over both transports (benchmarks.fuzz):
+no server error, no crash, every refusal a 4xx-class answer with a message."""
+
+from __future__ import annotations
+
+import pytest
+
+from benchmarks import fuzz
+
+
+@pytest.mark.parametrize("service", ["detection", "planner", "robot"])
+def test_short_fuzz_pass(service, capsys):
+    status = fuzz.main(["--service", service, "--cases", "150", "--seed", "1", "--json"])
+    out = capsys.readouterr().out
+    import json
+
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result["crashes"] == 0, result
+    assert result["server_errors"] == 0, result
+    assert result["cases"] >= 100
+    assert status == 0
+    for code in result["codes"]:
+        assert (
+            code in {"OK", "HTTP 200"}
+            or code.startswith("HTTP 4")
+            or code
+            in {
+                "INVALID_ARGUMENT",
+                "RESOURCE_EXHAUSTED",
+                "FAILED_PRECONDITION",
+                "DEADLINE_EXCEEDED",
+                "HTTP 504",
+                "UNAUTHENTICATED",
+            }
+        ), code
