@@ -54,6 +54,22 @@ def _params(msg: planning_pb2.PlannerParams) -> tuple[PlannerParams, int]:
         "weight_verticality": "approach",
         "weight_cspace_distance": "cspace",
     }
+    # Bounds a real set-up never needs to exceed; beyond them the geometry degenerates.
+    limits = {
+        "joint_limit_margin_rad": 0.5,
+        "min_width_m": 0.2,
+        "max_width_m": 0.2,
+        "pre_grasp_distance_m": 0.5,
+        "lift_height_m": 0.5,
+        "averaging_distance_m": 0.2,
+        "averaging_angle_rad": float(np.pi),
+        **{w: 1e6 for w in weights},
+    }
+    for name, limit in limits.items():
+        if msg.HasField(name) and not abs(getattr(msg, name)) <= limit:
+            raise InvalidArgumentError(
+                f"params.{name}", f"must lie in [0, {limit:g}], got {getattr(msg, name)!r}"
+            )
     kwargs = {core: getattr(msg, f) for f, core in simple.items() if msg.HasField(f)}
     wkw = {core: getattr(msg, f) for f, core in weights.items() if msg.HasField(f)}
     try:

@@ -10,7 +10,7 @@ Where the geometry comes from (the URDF of example-robot-data 6.0.0):
 - Gripper: the hand link and gripper base cylinders, the finger bars and knuckle boxes and the
   fingertip pad cylinders, the same way (a box becomes a row along its longest edge with the
   radius of its cross-section's half diagonal). The fingers are placed open, in the wide
-  finger slot (both finger joint origins moved outward by ``finger_slot_offset``, 12.75 mm,
+  finger slot (both finger joint origins moved outward by ``finger_slot_offset``, 11.75 mm,
   as SIMULATION.md describes for the 3-7 cm range). These spheres are expressed in the
   ``right_gripper`` (tool) frame, so a gripper pose alone places them.
 - Static body: the torso and pedestal meshes as the slab boxes of assets/baxter_boxes.json
@@ -150,7 +150,7 @@ def _link_transform(
 
 
 def arm_spheres(
-    arm: ArmModel, finger_open: float = 1.0, finger_slot_offset: float = 0.01275
+    arm: ArmModel, finger_open: float = 1.0, finger_slot_offset: float = 0.01175
 ) -> SphereSet:
     """Spheres of the right arm's links and its gripper (see the module docstring)."""
     urdf = arm.urdf
@@ -218,7 +218,7 @@ def body_model(arm: ArmModel, asset: Path = ASSET) -> BodyModel:
 
 
 @lru_cache(maxsize=4)
-def default_models(arm: ArmModel, finger_slot_offset: float = 0.01275):
+def default_models(arm: ArmModel, finger_slot_offset: float = 0.01175):
     return arm_spheres(arm, 1.0, finger_slot_offset), body_model(arm)
 
 
@@ -230,7 +230,7 @@ class GripperDimensions:
     palm_z: float  # top face of the finger knuckles (the deepest an object can go)
 
 
-def gripper_dimensions(arm: ArmModel, finger_slot_offset: float = 0.01275) -> GripperDimensions:
+def gripper_dimensions(arm: ArmModel, finger_slot_offset: float = 0.01175) -> GripperDimensions:
     urdf = arm.urdf
     tool_inv = np.linalg.inv(arm.tool)
     pads, palm = [], []

@@ -47,7 +47,7 @@ class SceneParams:
     tray_centre_xy: tuple[float, float] = (0.60, -0.35)
     tray_size_xy: tuple[float, float] = (0.30, 0.40)
     tray_floor: float = 0.01
-    tray_wall_height: float = 0.05  # above the table top
+    tray_wall_height: float = 0.06  # above the table top: 5 cm walls on the 1 cm floor
     tray_wall_thickness: float = 0.01
     include_tray: bool = True
 
@@ -136,8 +136,10 @@ class PlannerParams:
     voxel_size: float = 0.02
     # Added to every robot sphere against the cloud, the scene boxes and the body.
     collision_margin: float = 0.0
-    # Wide finger slot (SIMULATION.md): both finger origins 12.75 mm further out.
-    finger_slot_offset: float = 0.01275
+    # Wide finger slot: both finger origins 11.75 mm further out, which gives the 30.0-71.7 mm
+    # pad gap of SIMULATION.md with the pads as true cylinders (as the robot service loads
+    # them; SIMULATION.md's 12.75 mm was measured on the pads' mesh hulls, 1 mm fatter a side).
+    finger_slot_offset: float = 0.01175
     # Straight approach from the pre-grasp: the gripper is tested every approach_step along it,
     # the arm at approach_arm_samples evenly spaced poses (pre-grasp ... grasp).
     approach_step: float = 0.01

@@ -103,7 +103,7 @@ class PlanResult:
 class Planner:
     """Holds what a plan needs that does not change between calls (models, IK constants)."""
 
-    def __init__(self, arm: ArmModel | None = None, finger_slot_offset: float = 0.01275) -> None:
+    def __init__(self, arm: ArmModel | None = None, finger_slot_offset: float = 0.01175) -> None:
         self.arm = arm or right_arm()
         self.finger_slot_offset = finger_slot_offset
         fine = arm_spheres(self.arm, 1.0, finger_slot_offset)
@@ -694,7 +694,7 @@ def _coarse_gripper() -> SphereSet:
 
 
 @lru_cache(maxsize=2)
-def default_planner(finger_slot_offset: float = 0.01275) -> Planner:
+def default_planner(finger_slot_offset: float = 0.01175) -> Planner:
     return Planner(finger_slot_offset=finger_slot_offset)
 
 

@@ -222,13 +222,16 @@ class Kinematics:
         seed: np.ndarray,
         link: str = GRIPPER_LINK,
         passes: int = IK_PASSES,
+        rest: np.ndarray | None = None,
     ) -> tuple[np.ndarray, float, float]:
         """Arm joints putting ``link`` at the pose; returns (q, position error m, angle rad).
 
-        The result is within the joint limits; check the errors before trusting it.
+        The solver starts from ``seed`` and is pulled toward ``rest`` (default: the seed) in
+        the arm's redundant direction. The result is within the joint limits; check the
+        errors before trusting it.
         """
-        rest = np.zeros(self._dof)
-        rest[self._arm_slots] = seed
+        rest_poses = np.zeros(self._dof)
+        rest_poses[self._arm_slots] = seed if rest is None else rest
         quat = quaternions_from_rotations(np.asarray(rotation))[0]
         q = np.clip(
             np.asarray(seed, dtype=np.float64), self.robot.limits.lower, self.robot.limits.upper
@@ -244,7 +247,7 @@ class Kinematics:
                 lowerLimits=self._lower.tolist(),
                 upperLimits=self._upper.tolist(),
                 jointRanges=(self._upper - self._lower).tolist(),
-                restPoses=rest.tolist(),
+                restPoses=rest_poses.tolist(),
                 maxNumIterations=100,
                 residualThreshold=1e-5,
                 physicsClientId=self.client,

@@ -5,13 +5,18 @@ Motion: joint-space moves streamed to pybullet's position controllers every step
 error), on a cubic (smoothstep) profile timed so that no joint exceeds its URDF velocity
 limit; the approach and the lift are further slowed to a Cartesian speed cap (0.10 and
 0.15 m/s at the gripper) because a hand arriving at 1.5 rad/s per joint knocks a pile apart.
-The fingers close under position control with a 10 N force limit at 0.05 m/s.
+The fingers close under position control with a 10 N force limit at 0.05 m/s. Between home
+and a plan's pre-grasp (and back to the bin with the object) the hand travels up, across at
+home's height and down along the approach line (transit.py), not on a joint-space arc: such
+arcs dipped into the bin's wall and onto the pile.
 
 Judging, all from the physics state, never by moving objects:
 
 - ``collision_before_closing``: before the fingers start to close, a contact between any robot
-  link and an object, the tray or the table with a normal force above ``collision_force_n``
-  (the move stops there, the hand backs out to the pre-grasp and goes home);
+  link and an object, the tray, the table or the bin with a normal force above
+  ``collision_force_n`` (16 N, the real Baxter's squish threshold: the move stops there, the
+  hand backs out to the pre-grasp and goes home). Lighter contacts, such as a pad brushing the
+  object it is about to grasp, do not stop the arm; physics decides what they cause;
 - ``no_contact``: after closing, no object touches either finger pad;
 - ``slipped_or_dropped``: something touched the pads, but after the lift and the 1 s hold no
   object is touching both pads with its lowest point ``success_height`` above the tray floor;
@@ -34,6 +39,7 @@ import pybullet as pb
 from services.robot.baxter import Baxter, Kinematics
 from services.robot.scene import SceneObject, body_pose, in_tray, lowest_point_z
 from services.robot.settings import ControlSettings, LayoutSettings, PhysicsSettings
+from services.robot.transit import transit_path
 
 CAUSES = (
     "none",
@@ -77,6 +83,7 @@ class ArmController:
         self.control = control
         self.dt = physics.time_step_s
         self.target = robot.arm_positions()
+        self.transit_fallbacks = 0  # transits that found no up-across-down path
 
     def hold_arm(self, q: np.ndarray) -> None:
         self.target = np.asarray(q, dtype=np.float64).copy()
@@ -133,6 +140,56 @@ class ArmController:
                 return elapsed + settle, hit
         return elapsed + settle, None
 
+    def move_path(self, path: np.ndarray, cartesian_speed: float, monitor=None):
+        """Move the arm through joint waypoints (K, 7), the first being where it is, linearly
+        between them, on one smoothstep over the whole path timed so that no joint exceeds
+        its speed limit and the gripper stays under ``cartesian_speed``; then settle at the
+        last. Returns (simulated seconds, what the monitor found)."""
+        c = self.control
+        path = np.asarray(path, dtype=np.float64)
+        path = np.concatenate([self.robot.arm_positions()[None], path[1:]])
+        seg = np.diff(path, axis=0)
+        tips = np.array([self.kin.forward(q)[0] for q in path])
+        seg_len = np.linalg.norm(np.diff(tips, axis=0), axis=1)
+        seg_t = np.maximum(
+            np.max(np.abs(seg) / (self.robot.limits.velocity * c.joint_speed_fraction), axis=1),
+            seg_len / cartesian_speed,
+        )
+        total = float(seg_t.sum())
+        if total <= 0.0:
+            return self.move(path[-1], monitor=monitor)
+        knots = np.concatenate([[0.0], np.cumsum(seg_t)]) / total
+        n = max(1, int(np.ceil(1.5 * total / self.dt)))
+        elapsed = 0.0
+        for i in range(1, n + 1):
+            tau = i / n
+            u = 3 * tau**2 - 2 * tau**3
+            ud = 6 * tau * (1 - tau) / (n * self.dt)
+            k = min(int(np.searchsorted(knots, u, side="right")) - 1, len(seg) - 1)
+            width = max(knots[k + 1] - knots[k], 1e-12)
+            frac = (u - knots[k]) / width
+            self.target = path[k] + frac * seg[k]
+            qd = ud / width * seg[k]
+            self.robot.command_arm(self.target, qd, c.arm_position_gain, c.arm_velocity_gain)
+            pb.stepSimulation(physicsClientId=self.client)
+            elapsed += self.dt
+            if monitor is not None:
+                hit = monitor()
+                if hit is not None:
+                    self.hold_arm(self.robot.arm_positions())
+                    return elapsed, hit
+        t, hit = self.move(path[-1], monitor=monitor)
+        return elapsed + t, hit
+
+    def transit(self, q_goal: np.ndarray, transit_z: float, monitor=None):
+        """Move to ``q_goal`` up, across at ``transit_z`` and down (transit.py), or by a plain
+        joint-space move when no such path solves. Returns (simulated s, monitor's finding)."""
+        path = transit_path(self.kin, self.robot.arm_positions(), q_goal, transit_z)
+        self.transit_fallbacks += path is None
+        if path is None:
+            return self.move(q_goal, monitor=monitor)
+        return self.move_path(path, self.control.transit_speed, monitor)
+
     def fingers(self, opening: float, seconds: float) -> float:
         c = self.control
         self.robot.command_fingers(opening, c.gripper_force_n, c.gripper_speed)
@@ -187,18 +244,21 @@ def execute(
     targets = {o.body: f"object {o.object_id} ({o.name})" for o in live}
     targets[static_bodies["tray"]] = "tray"
     targets[static_bodies["table"]] = "table"
+    if "bin" in static_bodies:
+        targets[static_bodies["bin"]] = "bin"
+    transit_z = layout.tray_floor_top_z + c.transit_height
     monitor = CollisionMonitor(client, robot, targets, c.collision_force_n)
     sim: dict[str, float] = {}
     outcome = ExecutionOutcome(False, "none", None, None)
 
     robot.command_fingers(opening, c.gripper_force_n, c.gripper_speed)
-    sim["to_pre_grasp"], hit = controller.move(pre, monitor=monitor)
+    sim["to_pre_grasp"], hit = controller.transit(pre, transit_z, monitor=monitor)
     if hit is None:
         sim["approach"], hit = controller.move(grasp, c.approach_speed, monitor=monitor)
     if hit is not None:
         outcome.cause, outcome.collision_with = "collision_before_closing", hit
         sim["retreat"] = controller.move(pre)[0]
-        sim["to_home"] = controller.move(home)[0]
+        sim["to_home"] = controller.transit(home, transit_z)[0]
         return _finish(client, outcome, objects, was_in_tray, layout, sim, t_wall, names)
 
     sim["close"] = controller.fingers(0.0, c.gripper_close_s)
@@ -216,7 +276,7 @@ def execute(
         oid = max(lifted, key=lambda i: heights[i])
         outcome.success, outcome.grasped_object_id = True, oid
         outcome.held_height = heights[oid]
-        sim["to_bin"] = controller.move(home)[0]
+        sim["to_bin"] = controller.transit(home, transit_z)[0]
         sim["release"] = controller.fingers(1.0, c.release_s)
         obj = objects[oid]
         outcome.released_in_bin = _in_bin(body_pose(client, obj.body)[0], layout)
@@ -229,7 +289,7 @@ def execute(
             outcome.grasped_object_id = both[0]
         outcome.cause = "slipped_or_dropped" if touched else "no_contact"
         sim["open"] = controller.fingers(1.0, c.gripper_open_s)
-        sim["to_home"] = controller.move(home)[0]
+        sim["to_home"] = controller.transit(home, transit_z)[0]
     return _finish(client, outcome, objects, was_in_tray, layout, sim, t_wall, names)
 
 

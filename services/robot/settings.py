@@ -113,10 +113,20 @@ class ControlSettings:
     gripper_open_s: float = 0.4
     hold_s: float = 1.0
     success_height: float = 0.10  # object's lowest point above the tray floor, after the hold
-    # A contact force above this between the robot and an object or the tray before the
-    # fingers close counts as a collision (a pad brushing an object's side stays under it).
-    collision_force_n: float = 2.0
+    # A contact force above this between the robot and an object, the tray, the table or the
+    # bin before the fingers close counts as a collision. 16 N is the real Baxter's "squish"
+    # threshold (Rethink SDK wiki, Collision Avoidance and Detection: the arm stops when it
+    # presses harder than 16 N along a Cartesian axis), so the simulated arm stops where the
+    # real one would. Measured on the benchmark's scenes: a pad brushing the grasped object
+    # while descending peaks at 1.7-3.8 N and the grasp still holds it (2 N aborted such
+    # grasps); fingers pushing into a neighbour, the tray or an object's top reach 30-130 N.
+    collision_force_n: float = 16.0
     release_s: float = 0.8  # after opening over the bin, for the object to fall in
+    # Transit moves (transit.py: up, across, down) between home and a pre-grasp, and back
+    # with the object: the across leg this high above the tray floor, home's own height (12 cm
+    # above the bin's rim, 18 cm above the tray's), at most this fast at the gripper.
+    transit_height: float = 0.23
+    transit_speed: float = 0.5
 
 
 @dataclass(frozen=True)

@@ -443,7 +443,7 @@ class RobotSim:
         naming the field and leaves the scene as it was. The arm ends at home over the bin.
         """
         qs, opening = self.validate_plan(plan)
-        static = {"tray": self.world.tray, "table": self.world.table}
+        static = {"tray": self.world.tray, "table": self.world.table, "bin": self.world.bin}
         outcome = execute(
             self.client,
             self.controller,

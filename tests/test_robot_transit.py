@@ -1,0 +1,73 @@
+"""Transit paths (services/robot/transit.py): from home over the bin to pre-grasps over the
+tray, the hand stays up (no joint-space arc dipping into the bin or the pile) and the path
+ends on the goal's own joints."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from services.robot.settings import SimSettings
+from services.robot.transit import transit_path
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory):
+    from services.robot.sim import RobotSim
+
+    with RobotSim(SimSettings(cache_dir=tmp_path_factory.mktemp("robot_cache"))) as s:
+        yield s
+
+
+def tilted_rotation(approach: np.ndarray) -> np.ndarray:
+    a = approach / np.linalg.norm(approach)
+    b = np.cross(a, [1.0, 0.0, 0.0])
+    b /= np.linalg.norm(b)
+    return np.stack([np.cross(b, a), b, a], axis=1)
+
+
+# The pre-grasp of the planner's best plan on scene seed 2 (first attempt, passive): the
+# joint-space arc from home to it dipped 16 cm, into the bin's wall (100 N, the arm stuck).
+SEED2_PRE = np.array([-0.372, -0.558, 0.381, 2.133, -1.497, -0.305, -0.04])
+
+
+def top_down_pre_grasp(sim, xy):
+    kin = sim.kinematics
+    floor = sim.settings.layout.tray_floor_top_z
+    rot = tilted_rotation(np.array([0.0, 0.0, -1.0]))
+    q_grasp, err, _ = kin.inverse(np.array([*xy, floor + 0.04]), rot, sim.home)
+    assert err < 0.005
+    q_pre, err, _ = kin.inverse(np.array([*xy, floor + 0.14]), rot, q_grasp)
+    assert err < 0.005
+    return q_pre
+
+
+@pytest.mark.parametrize("case", ["seed2_plan", "top_down_centre", "top_down_corner"])
+def test_transit_to_a_pre_grasp_stays_above_it_and_ends_on_its_joints(sim, case):
+    kin = sim.kinematics
+    floor = sim.settings.layout.tray_floor_top_z
+    q_pre = {
+        "seed2_plan": lambda: SEED2_PRE,
+        "top_down_centre": lambda: top_down_pre_grasp(sim, (0.60, -0.35)),
+        "top_down_corner": lambda: top_down_pre_grasp(sim, (0.70, -0.20)),
+    }[case]()
+    pre = kin.forward(q_pre)[0]
+    transit_z = floor + sim.settings.control.transit_height
+    path = transit_path(kin, sim.home, q_pre, transit_z)
+    assert path is not None
+    np.testing.assert_allclose(path[0], sim.home)
+    np.testing.assert_allclose(path[-1], q_pre)
+    lowest = min(pre[2], transit_z)
+    for q0, q1 in itertools.pairwise(path):
+        for s in np.linspace(0.0, 1.0, 5):
+            assert kin.forward(q0 + s * (q1 - q0))[0][2] > lowest - 0.005
+    if case == "seed2_plan":  # the joint-space arc it replaces goes below the bin's rim
+        lay = sim.settings.layout
+        rim = lay.tray_floor_top_z + lay.bin_wall_height
+        arc = np.array(
+            [kin.forward(sim.home + s * (q_pre - sim.home))[0] for s in np.linspace(0, 1, 41)]
+        )
+        over_bin = np.abs(arc[:, 1] - lay.bin_center_xy[1]) < lay.bin_size_xy[1] / 2
+        assert (arc[over_bin, 2] < rim - 0.02).any()
