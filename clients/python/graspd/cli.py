@@ -412,6 +412,18 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scan_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scan", help="PCD or PLY file")
+    p.add_argument(
+        "--viewpoint",
+        type=float,
+        nargs=3,
+        action="append",
+        metavar=("X", "Y", "Z"),
+        help="camera position in the cloud's frame (repeat; default: origin)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="graspd", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -453,15 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
     clutter.set_defaults(fn=cmd_bench_clutter)
 
     cand = sub.add_parser("candidates", help="grasp candidates of a point-cloud file")
-    cand.add_argument("scan", help="PCD or PLY file")
-    cand.add_argument(
-        "--viewpoint",
-        type=float,
-        nargs=3,
-        action="append",
-        metavar=("X", "Y", "Z"),
-        help="camera position in the cloud's frame (repeat; default: origin)",
-    )
+    _scan_arguments(cand)
     cand.add_argument("--num-samples", type=int, default=500)
     cand.add_argument("--seed", type=int, default=0)
     cand.add_argument("--workers", type=int, default=0)
@@ -471,15 +475,7 @@ def build_parser() -> argparse.ArgumentParser:
     cand.set_defaults(fn=cmd_candidates)
 
     det = sub.add_parser("detect", help="scored grasps of a point-cloud file")
-    det.add_argument("scan", help="PCD or PLY file")
-    det.add_argument(
-        "--viewpoint",
-        type=float,
-        nargs=3,
-        action="append",
-        metavar=("X", "Y", "Z"),
-        help="camera position in the cloud's frame (repeat; default: origin)",
-    )
+    _scan_arguments(det)
     det.add_argument("--server", help="detection service: host:port (gRPC) or http://host:port")
     det.add_argument("--timeout", type=float, default=60.0, help="seconds (with --server)")
     det.add_argument("--num-samples", type=int, default=500)
