@@ -332,7 +332,8 @@ class ClutterRunner:
             simulated_seconds=out.simulated_seconds,
             _removed=list(out.removed_object_ids),
         )
-        return rec, (out.object_name or None, cause)
+        # The object a failure happened on: the one held or touched, else the one hit.
+        return rec, (out.object_name or out.collided_with or None, cause)
 
 
 def summarize(records: list[dict]) -> dict:
