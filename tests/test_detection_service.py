@@ -34,7 +34,10 @@ def scene():
 
 @pytest.fixture(scope="module")
 def server():
-    srv = build_server(DetectionSettings(grpc_port=0, http_port=0, max_points=200_000))
+    # Four detections at once, so the parallel test really runs them together.
+    srv = build_server(
+        DetectionSettings(grpc_port=0, http_port=0, max_points=200_000, max_concurrent=4)
+    )
     srv.start(wait_ready=True)
     yield srv
     srv.stop(1.0)

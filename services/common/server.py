@@ -22,6 +22,7 @@ from __future__ import annotations
 import hmac
 import json
 import logging
+import math
 import signal
 import threading
 import time
@@ -70,8 +71,8 @@ class ServerSettings(BaseSettings):
     grpc_workers: int = 8
     max_message_bytes: int = 100 * MiB
     shutdown_grace_s: float = 10.0
-    # After SIGTERM, health reports NOT_SERVING for this long while calls are still taken,
-    # so load balancers and clients see it before the port closes.
+    # After SIGTERM, health reports NOT_SERVING (and new calls get UNAVAILABLE) for this long
+    # before the ports close, so load balancers and clients see it; calls in flight go on.
     shutdown_delay_s: float = 1.0
     log_level: str = "info"
     # A bearer token every RPC must carry (gRPC metadata or HTTP header
@@ -184,7 +185,7 @@ class ServiceServer:
             log_level="warning",
             lifespan="off",
             access_log=False,
-            timeout_graceful_shutdown=int(s.shutdown_grace_s),
+            timeout_graceful_shutdown=math.ceil(s.shutdown_grace_s),
         )
         self._uvicorn = uvicorn.Server(config)
         self._http_thread = threading.Thread(
@@ -193,10 +194,14 @@ class ServiceServer:
         self._http_thread.start()
         t0 = time.monotonic()
         while not self._uvicorn.started:
+            failure = None
             if not self._http_thread.is_alive():
-                raise OSError(f"cannot bind HTTP on {s.host}:{s.http_port}")
-            if time.monotonic() - t0 > 30:
-                raise TimeoutError("HTTP server did not start in 30 s")
+                failure = OSError(f"cannot bind HTTP on {s.host}:{s.http_port}")
+            elif time.monotonic() - t0 > 30:
+                failure = TimeoutError("HTTP server did not start in 30 s")
+            if failure is not None:
+                self._grpc.stop(0)  # do not leave half a server listening
+                raise failure
             time.sleep(0.01)
         self.http_port = self._uvicorn.servers[0].sockets[0].getsockname()[1]
         threading.Thread(target=self._run_startup, name="startup", daemon=True).start()
@@ -256,7 +261,10 @@ class ServiceServer:
             self._grpc.stop(grace).wait()
         if self._http_thread is not None:
             self._http_thread.join(grace + 5)
-        if self.on_stop is not None:
+        http_done = self._http_thread is None or not self._http_thread.is_alive()
+        if self.on_stop is not None and http_done:
+            # Only once no HTTP call can still be using the core (the thread is a daemon: a
+            # call stuck past the grace dies with the process instead).
             self.on_stop()
             self.on_stop = None
 

@@ -102,7 +102,7 @@ class GraspClassifier:
         net = LeNet(doc["channels"], doc.get("size", 60))
         net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
         # channels-last lets oneDNN pick its fast convolution kernels: 2.1x on this CPU,
-        # bit-identical scores (benchmarks/classifier_speed.py).
+        # bit-identical scores (docs/results.md, "Inference precision").
         net.eval().to(memory_format=torch.channels_last)
         if precision == "auto":
             precision = "bfloat16" if bf16_native() else "float32"

@@ -32,17 +32,22 @@ def similar_pairs(grasps: Grasps) -> np.ndarray:
     )
 
 
+MAX_CLUSTERED = 4000  # the pairwise test holds N^2 floats: 4,000 grasps take ~0.4 GB at peak
+
+
 def cluster_grasps(grasps: Grasps, min_inliers: int = 1) -> tuple[Grasps, np.ndarray]:
-    """Cluster representatives best first and, for each, the number of grasps it absorbed."""
-    n = len(grasps)
-    if n == 0:
+    """Cluster representatives best first and, for each, the number of grasps it absorbed.
+
+    Only the best MAX_CLUSTERED grasps take part (a bound on memory)."""
+    if len(grasps) == 0:
         return grasps, np.zeros(0, dtype=np.int64)
-    order = np.argsort(-np.nan_to_num(grasps.scores, nan=-np.inf), kind="stable")
+    order = np.argsort(-np.nan_to_num(grasps.scores, nan=-np.inf), kind="stable")[:MAX_CLUSTERED]
+    n = len(order)
     g = grasps[order]
     sim = similar_pairs(g)
     unused = np.ones(n, dtype=bool)
     keep, sizes, means = [], [], []
-    for i in range(n):  # greedy over at most a few thousand grasps; each step is vectorized
+    for i in range(n):  # greedy over at most MAX_CLUSTERED grasps; each step is vectorized
         if not unused[i]:
             continue
         members = sim[i] & unused

@@ -1,6 +1,6 @@
 """The detection service's core: models loaded once, requests run under a concurrency limit.
 
-Transport-free (no grpc, fastapi or protobuf here): grpc_api.py and http_api.py decode their
+Transport-free (no grpc, fastapi or protobuf here): api.py (both transports) decodes its
 messages with wire.py into a DetectRequest and call Detector.detect.
 
 Concurrency model: any number of callers may call detect() at once from the transports'

@@ -66,7 +66,7 @@ def _params(msg: planning_pb2.PlannerParams) -> tuple[PlannerParams, int]:
         **{w: 1e6 for w in weights},
     }
     for name, limit in limits.items():
-        if msg.HasField(name) and not abs(getattr(msg, name)) <= limit:
+        if msg.HasField(name) and not 0.0 <= getattr(msg, name) <= limit:
             raise InvalidArgumentError(
                 f"params.{name}", f"must lie in [0, {limit:g}], got {getattr(msg, name)!r}"
             )

@@ -187,7 +187,7 @@ def cmd_detect(args: argparse.Namespace) -> int:
 
     try:
         points, viewpoints, grasps, stats = detect_scan(args)
-    except GraspdError as exc:
+    except (GraspdError, InvalidArgumentError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     where = args.server or "in-process"
@@ -324,6 +324,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from graspd.processes import service_process
 
     out = Path(args.out)
+    # A demo starts afresh (bench clutter is the resumable one): drop an earlier demo's records.
+    for old in ("results.jsonl", "robot_session.json", "summary.json"):
+        (out / old).unlink(missing_ok=True)
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     print(f"starting the detection, planner and robot services on 127.0.0.1 (logs in {logs})")

@@ -131,7 +131,7 @@ class ClutterRunner:
                 if (
                     service == "robot"
                     and exc.code == "FAILED_PRECONDITION"
-                    and (waited > 0 or "not the robot's session" in exc.message)
+                    and ("not the robot's session" in exc.message or "no session" in exc.message)
                 ):
                     # A restarted robot knows neither our session nor our scene.
                     raise RoundInterrupted(f"robot came back without the scene: {exc}") from exc
@@ -333,7 +333,8 @@ class ClutterRunner:
             _removed=list(out.removed_object_ids),
         )
         # The object a failure happened on: the one held or touched, else the one hit.
-        return rec, (out.object_name or out.collided_with or None, cause)
+        hit = out.collided_with if out.collided_with.startswith("object ") else None
+        return rec, (out.object_name or hit, cause)
 
 
 def summarize(records: list[dict]) -> dict:

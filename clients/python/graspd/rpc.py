@@ -86,16 +86,25 @@ class HttpTransport:
         headers = {"content-type": PROTOBUF, "accept": PROTOBUF, **self.headers}
         if timeout_s is not None:
             headers["x-server-timeout"] = f"{timeout_s:.3f}"
-        r = self.client.post(
-            path,
-            content=request.SerializeToString(),
-            headers=headers,
-            timeout=None if timeout_s is None else timeout_s + 5.0,
-        )
+        import httpx
+
+        try:
+            r = self.client.post(
+                path,
+                content=request.SerializeToString(),
+                headers=headers,
+                timeout=None if timeout_s is None else timeout_s + 5.0,
+            )
+        except httpx.TimeoutException as exc:
+            raise GraspdError("DEADLINE_EXCEEDED", f"no answer in time: {exc}") from None
+        except httpx.TransportError as exc:  # refused, reset: the service is down
+            raise GraspdError("UNAVAILABLE", f"{type(exc).__name__}: {exc}") from None
         if r.status_code != 200:
             try:
                 err = r.json()["error"]
-            except (ValueError, KeyError):
+                if not isinstance(err, dict) or "message" not in err:
+                    raise KeyError("message")
+            except (ValueError, KeyError, TypeError):
                 raise GraspdError("UNKNOWN", r.text[:500], http_status=r.status_code) from None
             field = None
             for d in err.get("details", []):
