@@ -51,10 +51,11 @@ _DEBUG = False
 
 @dataclass(frozen=True)
 class IkParams:
-    # Free-joint (right_s0) grid: 32 values over its 3.40 rad range, one every 0.106 rad (6.1
-    # degrees). On 10,000 random reachable poses this solves 99.6 % (48 values: 99.8 %, 1.5x
-    # the time; 24: 99.4 %); benchmarks/planner.py measures it.
-    free_samples: int = 32
+    # Free-joint (right_s0) grid: 26 values over its 3.40 rad range, one every 0.131 rad (7.5
+    # degrees). On 10,000 random reachable poses (benchmarks/planner.py) this solves 99.57% in
+    # 45 ms per 1,000 poses; 32 values: 99.68% in 56-64 ms; 48: 99.8%, 1.5x the time of 32;
+    # 24: 99.4%. 26 is the fewest that keeps the 99.5% with the 50 ms target.
+    free_samples: int = 26
     # Fixed-point passes for the 1 cm w0-w1 offset (see the module docstring): at least this
     # many for every branch, at most max_offset_iterations for the slow ones near full stretch.
     offset_iterations: int = 2
