@@ -120,15 +120,10 @@ class ArmController:
             tau = i / n
             s = 3 * tau**2 - 2 * tau**3
             sd = 6 * tau * (1 - tau) / (n * self.dt)
-            self.target = q0 + s * dq
-            self.robot.command_arm(self.target, sd * dq, c.arm_position_gain, c.arm_velocity_gain)
-            pb.stepSimulation(physicsClientId=self.client)
+            hit = self._drive(q0 + s * dq, sd * dq, monitor)
             elapsed += self.dt
-            if monitor is not None:
-                hit = monitor()
-                if hit is not None:
-                    self.hold_arm(self.robot.arm_positions())
-                    return elapsed, hit
+            if hit is not None:
+                return elapsed, hit
         self.hold_arm(q_goal)
         settle = 0.0
         while settle < c.settle_max_s:
@@ -139,6 +134,20 @@ class ArmController:
             if hit is not None:
                 return elapsed + settle, hit
         return elapsed + settle, None
+
+    def _drive(self, target: np.ndarray, qd: np.ndarray, monitor):
+        """One step toward ``target`` at velocity ``qd``; if the monitor reports a hit, hold
+        the arm where it is and return the hit."""
+        c = self.control
+        self.target = target
+        self.robot.command_arm(target, qd, c.arm_position_gain, c.arm_velocity_gain)
+        pb.stepSimulation(physicsClientId=self.client)
+        if monitor is not None:
+            hit = monitor()
+            if hit is not None:
+                self.hold_arm(self.robot.arm_positions())
+                return hit
+        return None
 
     def move_path(self, path: np.ndarray, cartesian_speed: float, monitor=None):
         """Move the arm through joint waypoints (K, 7), the first being where it is, linearly
@@ -168,16 +177,10 @@ class ArmController:
             k = min(int(np.searchsorted(knots, u, side="right")) - 1, len(seg) - 1)
             width = max(knots[k + 1] - knots[k], 1e-12)
             frac = (u - knots[k]) / width
-            self.target = path[k] + frac * seg[k]
-            qd = ud / width * seg[k]
-            self.robot.command_arm(self.target, qd, c.arm_position_gain, c.arm_velocity_gain)
-            pb.stepSimulation(physicsClientId=self.client)
+            hit = self._drive(path[k] + frac * seg[k], ud / width * seg[k], monitor)
             elapsed += self.dt
-            if monitor is not None:
-                hit = monitor()
-                if hit is not None:
-                    self.hold_arm(self.robot.arm_positions())
-                    return elapsed, hit
+            if hit is not None:
+                return elapsed, hit
         t, hit = self.move(path[-1], monitor=monitor)
         return elapsed + t, hit
 

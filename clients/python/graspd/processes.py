@@ -70,16 +70,6 @@ def peak_rss_bytes(pid: int) -> int | None:
     return None
 
 
-def rss_bytes(pid: int) -> int | None:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) * 1024
-    except OSError:
-        return None
-    return None
-
-
 @contextmanager
 def service_process(
     name: str,
