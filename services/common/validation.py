@@ -39,3 +39,19 @@ def positive_int(value: int, field: str) -> int:
     if isinstance(value, bool) or int(value) != value or int(value) <= 0:
         raise InvalidArgumentError(field, f"must be a positive integer, got {value!r}")
     return int(value)
+
+
+MAX_COORDINATE_M = 100.0
+
+
+def check_extent(points: np.ndarray, field: str, limit: float = MAX_COORDINATE_M) -> None:
+    """Refuse finite coordinates beyond ``limit`` metres: no sensor sees that far, and voxel
+    grids over such spans would not fit in memory."""
+    with np.errstate(invalid="ignore"):
+        far = np.abs(points) > limit
+    bad = far.any(axis=1) & np.isfinite(points).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InvalidArgumentError(
+            field, f"point {i} lies more than {limit:g} m from the origin: {points[i].tolist()}"
+        )

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from services.common.errors import InvalidArgumentError
-from services.common.validation import as_array, points_array
+from services.common.validation import as_array, check_extent, points_array
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,7 @@ class ViewCloud:
         finite = np.isfinite(pts).all(axis=1)
         if not finite.any():
             raise InvalidArgumentError("points", f"none of the {len(pts)} points is finite")
+        check_extent(pts, "points")
         vps = np.zeros((1, 3)) if viewpoints is None else points_array(viewpoints, "viewpoints")
         n, v = len(pts), len(vps)
         if camera_index is not None and seen_by is not None:

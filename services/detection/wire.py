@@ -60,7 +60,6 @@ def decode_request(
     if not msg.HasField("cloud"):
         raise InvalidArgumentError(f"{f}cloud", "is required")
     cols = wire.decode_point_cloud(msg.cloud.cloud, f"{f}cloud.cloud", max_points)
-    wire.check_extent(cols["points"], f"{f}cloud.cloud.data")
     vps = msg.cloud.viewpoints
     viewpoints = wire.vectors_from(v.position for v in vps) if len(vps) else None
     if viewpoints is not None and not np.isfinite(viewpoints).all():

@@ -130,7 +130,6 @@ class PlannerCore:
         gs = list(msg.grasps)
         if msg.HasField("cloud") and msg.cloud.data:
             cloud = wire.decode_point_cloud(msg.cloud, "cloud", self.max_points)["points"]
-            wire.check_extent(cloud, "cloud.data")
         else:
             cloud = np.zeros((0, 3))
         q = self._joints(msg.joint_state)

@@ -9,6 +9,7 @@ import numpy as np
 
 from services.common.errors import InvalidArgumentError
 from services.common.transforms import rotations_from_quaternions
+from services.common.validation import check_extent
 
 # A quaternion whose norm is off 1 by more than this is rejected, not normalized: a wrong norm
 # means the sender built it wrong (the wire carries float32 or float64).
@@ -122,6 +123,7 @@ def validate_cloud(points: np.ndarray) -> np.ndarray:
         raise InvalidArgumentError("cloud_points", f"must have shape (P, 3), got {pts.shape}")
     if not np.isfinite(pts).all():
         raise InvalidArgumentError("cloud_points", "contains NaN or infinite values")
+    check_extent(pts, "cloud_points")
     return pts
 
 

@@ -182,18 +182,3 @@ def decode_point_cloud(
         out["camera_index"] = col.astype(np.int64)
     return out
 
-
-MAX_COORDINATE_M = 100.0
-
-
-def check_extent(points: np.ndarray, field: str, limit: float = MAX_COORDINATE_M) -> None:
-    """Refuse finite coordinates beyond ``limit`` metres: no sensor sees that far, and voxel
-    grids over such spans would not fit in memory."""
-    with np.errstate(invalid="ignore"):
-        far = np.abs(points) > limit
-    bad = far.any(axis=1) & np.isfinite(points).all(axis=1)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise InvalidArgumentError(
-            field, f"point {i} lies more than {limit:g} m from the origin: {points[i].tolist()}"
-        )
