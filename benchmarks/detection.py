@@ -43,6 +43,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         metavar=("X", "Y", "Z"),
         help="camera position (repeat for several; default: the origin)",
     )
+    p.add_argument(
+        "--no-behind-check",
+        action="store_true",
+        help="keep hands with points behind the base (the palm slab only, as before 2026-12-13)",
+    )
+    p.add_argument(
+        "--max-aperture",
+        type=float,
+        default=0.085,
+        help="widest grasp kept, m (default: the reference's 0.085; 0: no bound)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=0, help="threads (0: one per CPU)")
     p.add_argument("--repeat", type=int, default=3, help="timed runs (median reported)")
@@ -57,7 +68,13 @@ def main(argv: list[str] | None = None) -> int:
     points = read_points(args.cloud)
     viewpoints = np.array(args.viewpoint) if args.viewpoint else None
     cloud = ViewCloud.create(points, viewpoints=viewpoints)
-    params = CandidateParams(num_samples=args.num_samples, seed=args.seed, workers=args.workers)
+    params = CandidateParams(
+        num_samples=args.num_samples,
+        seed=args.seed,
+        workers=args.workers,
+        check_behind_hand=not args.no_behind_check,
+        max_aperture=args.max_aperture or None,
+    )
     image_params = ImageParams(representation=args.channels)
     classifier = None
     if not args.no_classify:

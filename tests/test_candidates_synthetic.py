@@ -190,3 +190,72 @@ def test_grasp_region_forms_restrict_the_samples(box_scene):
     cs = sample_grasp_candidates(cloud, HAND, params, GraspRegion.from_sample_points(pts))
     assert cs.num_samples == 2 and len(cs.grasps) > 0
     assert {tuple(p) for p in cs.grasps.sample_points} <= {tuple(p) for p in pts}
+
+
+def _head_on_candidates(cloud, params):
+    """Candidates at the cylinder's side facing +x, and how head-on (approach -x) each is."""
+    from services.detection.cloud import GraspRegion
+
+    sample = np.array([[RADIUS, 0.0, HEIGHT / 2]])
+    cs = sample_grasp_candidates(cloud, HAND, params, GraspRegion.from_sample_points(sample))
+    return cs, cs.grasps.rotations[:, :, 0] @ np.array([-1.0, 0.0, 0.0])
+
+
+def test_points_behind_the_hand_reject_the_orientation(cylinder_scene):
+    """The reference's rule: a point within reach behind the starting base (where the wrist
+    goes) drops the orientation; the palm slab alone would keep it."""
+    from services.detection.cloud import ViewCloud
+
+    _, cloud, _ = cylinder_scene
+    on = CandidateParams(num_samples=1)
+    off = CandidateParams(num_samples=1, check_behind_hand=False)
+    _, facing = _head_on_candidates(cloud, on)
+    assert (facing > 0.999).any()  # nothing behind: the head-on hand survives the check
+    # A 2 x 2 cm patch 8 cm in front of the side: 3 cm behind the hand's starting base for the
+    # head-on approach, within the reference's 11 cm radius.
+    g = np.linspace(-0.01, 0.01, 9)
+    patch = np.array([[RADIUS + 0.08, y, HEIGHT / 2 + z] for y in g for z in g])
+    blocked = ViewCloud.create(np.vstack([cloud.points, patch]), viewpoints=cloud.viewpoints)
+    _, facing_off = _head_on_candidates(blocked, off)
+    assert (facing_off > 0.999).any()
+    _, facing_on = _head_on_candidates(blocked, on)
+    # cos(t) * 8 cm > 5 cm for every orientation within 51 degrees of head-on.
+    assert not (facing_on > np.cos(np.radians(50))).any()
+
+
+def test_aperture_filter_drops_grasps_wider_than_max_aperture():
+    wide = (0.09, 0.04, 0.12)
+    mesh = box_mesh(wide)
+    cloud = stereo_cloud(mesh, np.array([0.0, 0.0, wide[2] / 2]))
+    unbounded = sample_grasp_candidates(
+        cloud, HAND, CandidateParams(num_samples=300, seed=2, max_aperture=None)
+    )
+    assert (unbounded.grasps.widths > 0.085).any()
+    bounded = sample_grasp_candidates(cloud, HAND, CandidateParams(num_samples=300, seed=2))
+    assert len(bounded.grasps) > 0 and (bounded.grasps.widths <= 0.085).all()
+    kept = unbounded.grasps.widths <= 0.085
+    assert np.array_equal(bounded.grasps.positions, unbounded.grasps.positions[kept])
+    # The closing-region points follow their candidates.
+    held = np.bincount(bounded.closing.candidate, minlength=len(bounded.grasps))
+    held_before = np.bincount(unbounded.closing.candidate, minlength=len(unbounded.grasps))
+    assert np.array_equal(held, held_before[kept])
+    narrow = sample_grasp_candidates(
+        cloud, HAND, CandidateParams(num_samples=300, seed=2, min_aperture=0.05)
+    )
+    assert len(narrow.grasps) > 0 and (narrow.grasps.widths >= 0.05).all()
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"max_aperture": -0.01}, "max_aperture"),
+        ({"min_aperture": float("nan")}, "min_aperture"),
+        ({"min_aperture": 0.06, "max_aperture": 0.05}, "min_aperture"),
+    ],
+)
+def test_bad_apertures_name_the_field(kwargs, field):
+    from services.common.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError) as info:
+        CandidateParams(**kwargs)
+    assert info.value.field == field

@@ -199,6 +199,14 @@ BAD_INPUTS = {
         "hand.outer_diameter_m",
         "two finger widths",
     ),
+    "aperture": (
+        lambda r: (
+            setattr(r.params, "min_aperture_m", 0.06),
+            setattr(r.params, "max_aperture_m", 0.05),
+        ),
+        "params.min_aperture_m",
+        "must not exceed max_aperture",
+    ),
     "representation": (
         lambda r: setattr(r.params, "representation", detection_pb2.IMAGE_REPRESENTATION_KAPPLER),
         "params.representation",

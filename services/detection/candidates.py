@@ -118,8 +118,23 @@ def sample_grasp_candidates(
     closing = ClosingRegionPoints.concatenate(
         [p.closing for p in parts], [len(p.grasps) for p in parts]
     )
-    timings["candidates"] = time.perf_counter() - t0
     orientation = np.concatenate([p.orientation for p in parts])
+    keep = aperture_ok(grasps.widths, params)
+    if not keep.all():
+        kept = np.flatnonzero(keep)
+        grasps, orientation = grasps[kept], orientation[kept]
+        closing = closing.take(kept, len(keep))
+    timings["candidates"] = time.perf_counter() - t0
     return CandidateSet(
         grasps, closing, prepared, hand, len(samples), orientation, timings, params.workers
     )
+
+
+def aperture_ok(widths: np.ndarray, params: CandidateParams) -> np.ndarray:
+    """Which grasp widths lie within [min_aperture, max_aperture] (the reference's filter)."""
+    ok = np.ones(len(widths), dtype=bool)
+    if params.min_aperture is not None:
+        ok &= widths >= params.min_aperture
+    if params.max_aperture is not None:
+        ok &= widths <= params.max_aperture
+    return ok

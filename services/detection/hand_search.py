@@ -12,6 +12,9 @@ All sample x orientation pairs are evaluated at once. Points within the hand's r
 to their (approach, closing) coordinates in a slab of the hand's height; a per-pair profile along
 the closing direction (the nearest point ahead and any point behind, per bin) answers the F
 placements with array slicing, and the chosen pose is then re-checked exactly on the points.
+
+As in the reference, an orientation is dropped outright when a point within the hand's largest
+dimension lies behind the starting base (CandidateParams.check_behind_hand).
 """
 
 from __future__ import annotations
@@ -84,6 +87,12 @@ def reach_radius(hand: HandGeometry) -> float:
     return float(np.sqrt(max(back, hand.depth) ** 2 + lateral**2 + (0.5 * hand.height) ** 2))
 
 
+def behind_check_radius(hand: HandGeometry) -> float:
+    """The reference's neighbour radius: the largest of the hand's reach across the closing
+    direction, its depth and its half height. Never above reach_radius."""
+    return max(hand.outer_diameter - hand.finger_width, hand.depth, 0.5 * hand.height)
+
+
 def search_hands(
     index: NeighborIndex,
     points: np.ndarray,
@@ -135,6 +144,12 @@ def search_hands(
     x = -(u[:, None] * cos + v[:, None] * sin)  # (E, K)
     y = u[:, None] * sin - v[:, None] * cos
     seg = q_of[:, None] * k_count + np.arange(k_count)  # sample-orientation pair
+    n_pairs = q_count * k_count
+    behind_blocked = np.zeros(n_pairs, dtype=bool)
+    if params.check_behind_hand:
+        r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        near = r2 <= np.float32(behind_check_radius(hand) ** 2)
+        behind_blocked[seg[near][x[near] < b0]] = True
 
     # Profile per pair along the closing direction: nearest x ahead of the start base (for
     # finger and palm pushes) and whether anything lies in the palm's starting slab.
@@ -175,6 +190,7 @@ def search_hands(
         valid[:, m] = ~start_blocked & (inner <= b + hd)
         base[:, m] = b
 
+    valid &= ~behind_blocked[:, None]
     count = valid.sum(axis=1)
     pair_ok = count > 0
     rank = np.cumsum(valid, axis=1) - 1
@@ -190,7 +206,6 @@ def search_hands(
     ex, ey, eg = x[keep], y[keep], seg[keep]
     ez = np.broadcast_to(z[:, None], x.shape)[keep]
     ep = np.broadcast_to(nbr[:, None], x.shape)[keep]
-    n_pairs = q_count * k_count
 
     def members(yc: np.ndarray) -> np.ndarray:
         dy = ey - yc[eg]

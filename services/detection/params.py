@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from services.common.errors import InvalidArgumentError
 from services.common.validation import positive, positive_int
 from services.detection.cloud import Box
@@ -32,6 +34,17 @@ class CandidateParams:
     # test the ten finger placements at once; finger extents are rounded outward to it, so the
     # test is conservative by at most this much. The final pose is checked exactly.
     bin_size: float = 0.0005
+    # The reference's rule for the hand's body: an orientation is rejected when any point
+    # within the reference's search radius (the largest hand dimension), in the slab of the
+    # hand's height, lies behind the base at the start of the push, where the wrist would be.
+    # Our palm slab alone keeps hands that the reference drops (2.5 candidates per sample
+    # against its 1.5 on table_mug.pcd).
+    check_behind_hand: bool = True
+    # Grasp widths (extent of the points between the fingers along the closing direction)
+    # kept for classification: the reference's min_aperture / max_aperture (0 and 8.5 cm of a
+    # 10 cm opening). None: no bound.
+    min_aperture: float | None = 0.0
+    max_aperture: float | None = 0.085
     # Threads for the hand search and the images (0: one per available CPU). Results do not
     # depend on it.
     workers: int = 0
@@ -44,6 +57,19 @@ class CandidateParams:
         positive_int(self.frame_max_nn, "frame_max_nn")
         for name in ("voxel_size", "normals_radius", "frame_radius", "bin_size"):
             positive(getattr(self, name), name)
+        for name in ("min_aperture", "max_aperture"):
+            value = getattr(self, name)
+            if value is not None and not (np.isfinite(value) and value >= 0):
+                raise InvalidArgumentError(name, f"must be a finite width >= 0 m, got {value!r}")
+        if (
+            self.min_aperture is not None
+            and self.max_aperture is not None
+            and self.min_aperture > self.max_aperture
+        ):
+            raise InvalidArgumentError(
+                "min_aperture",
+                f"must not exceed max_aperture ({self.max_aperture} m), got {self.min_aperture}",
+            )
         if not isinstance(self.workers, int) or self.workers < 0:
             raise InvalidArgumentError("workers", f"must be >= 0, got {self.workers!r}")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:

@@ -110,10 +110,28 @@ def decode_request(
         kwargs["voxel_size"] = p.voxel_size_m
     if p.HasField("workspace"):
         kwargs["workspace"] = _box(p.workspace, f"{f}params.workspace")
+    if p.HasField("check_behind_hand"):
+        kwargs["check_behind_hand"] = p.check_behind_hand
+    for name in ("min_aperture", "max_aperture"):
+        if p.HasField(f"{name}_m"):
+            value = getattr(p, f"{name}_m")
+            if not 0.0 <= value <= 1.0:
+                raise InvalidArgumentError(
+                    f"{f}params.{name}_m", f"must lie in [0, 1] m, got {value}"
+                )
+            kwargs[name] = value
     try:
         params = CandidateParams(**kwargs)
     except InvalidArgumentError as exc:
-        raise _prefixed(f"{f}params", exc, {"voxel_size": "voxel_size_m"}) from exc
+        raise _prefixed(
+            f"{f}params",
+            exc,
+            {
+                "voxel_size": "voxel_size_m",
+                "min_aperture": "min_aperture_m",
+                "max_aperture": "max_aperture_m",
+            },
+        ) from exc
     if p.representation not in REPRESENTATION_OF:
         raise InvalidArgumentError(f"{f}params.representation", f"unknown value {p.representation}")
     min_score = p.min_score if p.HasField("min_score") else 0.0

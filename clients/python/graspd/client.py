@@ -59,6 +59,9 @@ def build_detect_request(
     seed: int | None = None,
     workspace: tuple[Sequence[float], Sequence[float]] | None = None,
     voxel_size_m: float | None = None,
+    check_behind_hand: bool | None = None,
+    min_aperture_m: float | None = None,
+    max_aperture_m: float | None = None,
     region_indices: Sequence[int] | None = None,
     sample_points: np.ndarray | None = None,
     region_box: tuple[Sequence[float], Sequence[float]] | None = None,
@@ -84,6 +87,9 @@ def build_detect_request(
         ("cluster_min_inliers", cluster_min_inliers),
         ("seed", seed),
         ("voxel_size_m", voxel_size_m),
+        ("check_behind_hand", check_behind_hand),
+        ("min_aperture_m", min_aperture_m),
+        ("max_aperture_m", max_aperture_m),
     ):
         if value is not None:
             setattr(p, name, value)

@@ -115,8 +115,15 @@ def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
     rng = np.random.default_rng(spec.rng_seed())
     noise = NoiseModel() if spec.kind == "real" else None
     cloud = stereo_view_cloud(mesh, rng, noise)
+    # Every candidate the palm model allows, as when the shipped datasets were generated: the
+    # detector's reference filters (behind-hand check, aperture) keep a subset of these.
     params = CandidateParams(
-        num_samples=spec.samples_per_view, seed=int(rng.integers(2**31)), workers=1
+        num_samples=spec.samples_per_view,
+        seed=int(rng.integers(2**31)),
+        workers=1,
+        check_behind_hand=False,
+        min_aperture=None,
+        max_aperture=None,
     )
     cs = sample_grasp_candidates(cloud, hand, params)
     labels = antipodal_labels(cs.grasps, surface, hand, _ANTIPODAL)
