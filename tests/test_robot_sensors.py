@@ -117,3 +117,21 @@ def test_png_encoder_round_trips_through_matplotlib(tmp_path):
     path.write_bytes(encode_png(rgb))
     back = mpimg.imread(path)
     np.testing.assert_array_equal(np.round(back[:, :, :3] * 255).astype(np.uint8), rgb)
+
+
+def test_renders_reuse_the_visual_bodies_across_scenes(sim):
+    """A scene's picture does not depend on the scenes rendered before it, and the render
+    world's bodies stay bounded by the object set (pybullet never frees a removed body's
+    visual data, so making them per scene grew the service without bound)."""
+    import pybullet as pb
+
+    sim.reset_scene(3)
+    first = sim.render("overview", width=96, height=72)
+    bodies = pb.getNumBodies(physicsClientId=sim._render_world.client)
+    for seed in (4, 5, 3):
+        sim.reset_scene(seed)
+        again = sim.render("overview", width=96, height=72)
+    assert again == first
+    grown = pb.getNumBodies(physicsClientId=sim._render_world.client) - bodies
+    assert grown <= 20  # seeds 4 and 5 bring at most 10 new object names each
+    sim.reset_scene(11)  # the module's scene, for the tests after this one

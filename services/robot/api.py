@@ -3,9 +3,10 @@
 One driver at a time: ResetScene opens a session (or continues the caller's), and Capture,
 ExecutePlan and a later ResetScene must name it; another caller gets FAILED_PRECONDITION until
 the session has been idle for ``lease_s``. RobotSim is not thread safe, so every call runs
-under one lock; a state-changing call that finds the robot busy is refused
-(FAILED_PRECONDITION) rather than queued behind a motion it did not ask for, while GetState
-and Render wait for the lock (up to their deadline).
+under one lock. A state-changing call that finds another one running is refused
+(FAILED_PRECONDITION) rather than queued behind a motion it did not ask for; GetState and
+Render are short, so every call waits for those (up to its deadline). Refusing while a reader
+held the lock let a stream of GetState calls starve the driver (found by benchmarks.soak).
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from __future__ import annotations
 import secrets
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,7 +68,8 @@ class RobotCore:
     def __init__(self, lease_s: float = 60.0) -> None:
         self.sim: RobotSim | None = None
         self.lease_s = lease_s
-        self.lock = threading.Lock()
+        self.lock = threading.Lock()  # held by every call that touches the simulation
+        self.changing = threading.Lock()  # held by the state-changing call in progress
         self.session = _Session()
         self.seed: int | None = None
 
@@ -99,21 +103,31 @@ class RobotCore:
         self.session = _Session(secrets.token_hex(8), now)
         return self.session.session_id
 
-    def _exclusive(self) -> None:
-        if not self.lock.acquire(blocking=False):
+    @contextmanager
+    def _exclusive(self, deadline: Deadline) -> Iterator[None]:
+        if not self.changing.acquire(blocking=False):
             raise FailedPreconditionError("the robot is busy with another call")
+        try:
+            with self._shared(deadline):
+                yield
+        finally:
+            self.changing.release()
 
-    def _shared(self, deadline: Deadline) -> None:
+    @contextmanager
+    def _shared(self, deadline: Deadline) -> Iterator[None]:
         left = deadline.remaining()
         if not self.lock.acquire(timeout=-1 if left is None else max(0.0, left)):
             raise DeadlineExceededError("deadline exceeded waiting for the robot")
+        try:
+            yield
+        finally:
+            self.lock.release()
 
     # -- handlers ------------------------------------------------------------------------------
 
     def reset(self, msg: robot_pb2.ResetSceneRequest, deadline: Deadline):
         names = list(msg.object_names) or None
-        self._exclusive()
-        try:
+        with self._exclusive(deadline):
             before = _Session(self.session.session_id, self.session.last_used)
             session = self._claim(msg.session_id, opening=True)
             t0 = time.perf_counter()
@@ -128,18 +142,13 @@ class RobotCore:
                 objects=self._objects(state),
                 seconds=time.perf_counter() - t0,
             )
-        finally:
-            self.lock.release()
 
     def capture(self, msg: robot_pb2.CaptureRequest, deadline: Deadline):
         if msg.mode not in MODES:
             raise InvalidArgumentError("mode", f"unknown capture mode {msg.mode}")
-        self._exclusive()
-        try:
+        with self._exclusive(deadline):
             self._claim(msg.session_id, opening=False)
             cap = self.sim.capture(MODES[msg.mode], noise=not msg.noise_free)
-        finally:
-            self.lock.release()
         quats = quaternions_from_rotations(cap.camera_poses[:, :3, :3])
         return robot_pb2.CaptureResponse(
             cloud=point_cloud_pb2.SensedCloud(
@@ -163,13 +172,10 @@ class RobotCore:
             grasp_joints=self._joints(p.grasp_joints, "plan.grasp_joints"),
             lift_joints=self._joints(p.lift, "plan.lift"),
         )
-        self._exclusive()
-        try:
+        with self._exclusive(deadline):
             self._claim(msg.session_id, opening=False)
             out = self.sim.execute_plan(plan)
             self.session.last_used = time.monotonic()
-        finally:
-            self.lock.release()
         removed = list(out.knocked_out_object_ids)
         if out.success and out.grasped_object_id is not None:
             removed.append(out.grasped_object_id)
@@ -185,11 +191,8 @@ class RobotCore:
         )
 
     def get_state(self, msg: robot_pb2.GetStateRequest, deadline: Deadline):
-        self._shared(deadline)
-        try:
+        with self._shared(deadline):
             state = self.sim.state()
-        finally:
-            self.lock.release()
         s = self.session
         active = s.session_id and time.monotonic() - s.last_used < self.lease_s
         return robot_pb2.GetStateResponse(
@@ -213,11 +216,8 @@ class RobotCore:
             kwargs["target"] = (
                 wire.from_vector3(msg.target) if msg.HasField("target") else self.sim.tray_target
             )
-        self._shared(deadline)
-        try:
+        with self._shared(deadline):
             png = self.sim.render(**kwargs)
-        finally:
-            self.lock.release()
         return robot_pb2.RenderResponse(png=png)
 
     # -- conversions ---------------------------------------------------------------------------

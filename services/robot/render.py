@@ -34,6 +34,7 @@ _PALETTE = np.array(
         [0.50, 0.35, 0.25],
     ]
 )
+_PARKED = [0.0, 0.0, -50.0]  # out of every view
 _STATIC_COLOURS = {
     "table": [0.55, 0.42, 0.30, 1],
     "tray": [0.6, 0.65, 0.7, 1],
@@ -76,13 +77,39 @@ class RenderWorld:
                 pb.createMultiBody(
                     0.0, -1, vs, basePosition=list(b.center), physicsClientId=self.client
                 )
-        self._objects: dict[tuple[int, int], int] = {}  # (scene generation, object id) -> body
+        # Visual bodies are made once per object name and reused by later scenes: pybullet
+        # keeps a removed body's visual data, so making them anew for every scene grew the
+        # robot service by ~40 MB a scene (found by benchmarks.soak). Unused ones are parked.
+        self._pool: dict[str, list[int]] = {}  # object name -> its visual bodies
+        self._assigned: dict[int, int] = {}  # object id -> body, in the current scene
         self._generation = -1
 
     def close(self) -> None:
         if self.client >= 0:
             pb.disconnect(self.client)
             self.client = -1
+
+    def _park(self, body: int) -> None:
+        pb.resetBasePositionAndOrientation(body, _PARKED, [0, 0, 0, 1], physicsClientId=self.client)
+
+    def _body_for(self, obj: SceneObject) -> int:
+        bodies = self._pool.setdefault(obj.name, [])
+        taken = set(self._assigned.values())
+        free = [b for b in bodies if b not in taken]
+        if free:
+            body = free[0]
+        else:
+            vs = pb.createVisualShape(
+                pb.GEOM_MESH,
+                vertices=obj.model.vertices.tolist(),
+                indices=obj.model.faces.reshape(-1).tolist(),
+                physicsClientId=self.client,
+            )
+            body = pb.createMultiBody(0.0, -1, vs, physicsClientId=self.client)
+            bodies.append(body)
+        colour = [*_PALETTE[obj.object_id % len(_PALETTE)], 1.0]
+        pb.changeVisualShape(body, -1, rgbaColor=colour, physicsClientId=self.client)
+        return body
 
     def sync(
         self, generation: int, physics_client: int, robot: Baxter, objects: list[SceneObject]
@@ -92,29 +119,20 @@ class RenderWorld:
             q = pb.getJointState(robot.body, j, physicsClientId=physics_client)[0]
             pb.resetJointState(self.robot.body, j, q, physicsClientId=self.client)
         if generation != self._generation:
-            for body in self._objects.values():
-                pb.removeBody(body, physicsClientId=self.client)
-            self._objects.clear()
+            for body in self._assigned.values():
+                self._park(body)
+            self._assigned.clear()
             self._generation = generation
         for obj in objects:
-            key = (generation, obj.object_id)
             if obj.removed:
-                if key in self._objects:
-                    pb.removeBody(self._objects.pop(key), physicsClientId=self.client)
+                if obj.object_id in self._assigned:
+                    self._park(self._assigned.pop(obj.object_id))
                 continue
-            if key not in self._objects:
-                colour = [*_PALETTE[obj.object_id % len(_PALETTE)], 1.0]
-                vs = pb.createVisualShape(
-                    pb.GEOM_MESH,
-                    vertices=obj.model.vertices.tolist(),
-                    indices=obj.model.faces.reshape(-1).tolist(),
-                    rgbaColor=colour,
-                    physicsClientId=self.client,
-                )
-                self._objects[key] = pb.createMultiBody(0.0, -1, vs, physicsClientId=self.client)
+            if obj.object_id not in self._assigned:
+                self._assigned[obj.object_id] = self._body_for(obj)
             p, q = body_pose(physics_client, obj.body)
             pb.resetBasePositionAndOrientation(
-                self._objects[key], p.tolist(), q.tolist(), physicsClientId=self.client
+                self._assigned[obj.object_id], p.tolist(), q.tolist(), physicsClientId=self.client
             )
 
     def render(
