@@ -10,7 +10,9 @@ strides, types, counts and contents), spread over the service's RPCs and sent al
 gRPC (binary) and HTTP (JSON or binary). A tenth are raw garbage bodies. Prints cases,
 server_errors (HTTP 5xx other than 503/504, gRPC INTERNAL/UNKNOWN/DATA_LOSS), crashes (the
 process died or stopped answering its health check), the answers by code, and examples of
-server errors. Bounded: every call has a 30 s deadline.
+server errors. Then schemathesis sends --schemathesis-cases cases generated from the
+service's OpenAPI document (benchmarks/schema_fuzz.py); cases and server_errors count both,
+protobuf_* and schemathesis give each part. Bounded: every call has a 30 s deadline.
 """
 
 from __future__ import annotations
@@ -222,18 +224,15 @@ class Fuzzer:
             except grpc.RpcError as exc:
                 return exc.code().name
         path = self.methods[method][1]
-        if json_body is not None:
+        content_type = "application/json" if json_body is not None else "application/x-protobuf"
+        try:
             r = self.http.post(
                 path,
-                content=json_body,
-                headers={"content-type": "application/json", "x-server-timeout": "30"},
+                content=json_body if json_body is not None else body,
+                headers={"content-type": content_type, "x-server-timeout": "30"},
             )
-        else:
-            r = self.http.post(
-                path,
-                content=body,
-                headers={"content-type": "application/x-protobuf", "x-server-timeout": "30"},
-            )
+        except httpx.TimeoutException:
+            return "HTTP no answer within 35 s"
         if r.status_code >= 400:
             try:
                 assert r.json()["error"]["message"]
@@ -274,6 +273,7 @@ class Fuzzer:
             code in SERVER_ERRORS_GRPC
             or (code.startswith("HTTP 5") and code not in ("HTTP 503", "HTTP 504"))
             or "without an error message" in code
+            or "no answer" in code
         )
         if bad and len(self.server_errors) < 10:
             self.server_errors.append(
@@ -310,6 +310,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--service", choices=sorted(SERVICES), required=True)
     p.add_argument("--cases", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--schemathesis-cases",
+        type=int,
+        default=None,
+        help="schemathesis cases against the OpenAPI document after the protobuf cases "
+        "(default: a tenth of --cases, at least 20; 0 skips)",
+    )
     p.add_argument("--json", action="store_true")
     p.add_argument("--save-failures", metavar="DIR", help="write the bodies that got 5xx")
     args = p.parse_args(argv)
@@ -335,13 +342,27 @@ def main(argv: list[str] | None = None) -> int:
             if not alive(svc.http_url):
                 crashes += 1
                 break
+        schema_cases = (
+            max(20, args.cases // 10)
+            if args.schemathesis_cases is None
+            else args.schemathesis_cases
+        )
+        schema_result = None
+        if schema_cases > 0 and not crashes:
+            from benchmarks.schema_fuzz import run_schemathesis
+
+            schema_result = run_schemathesis(svc.http_url, schema_cases)
         if not alive(svc.http_url):
             crashes = max(crashes, 1)
+    schema_errors = schema_result["server_errors"] if schema_result else 0
     result = {
         "service": args.service,
-        "cases": fz.cases,
-        "server_errors": len(fz.server_errors),
+        "cases": fz.cases + (schema_result["cases"] if schema_result else 0),
+        "server_errors": len(fz.server_errors) + schema_errors,
         "crashes": crashes,
+        "protobuf_cases": fz.cases,
+        "protobuf_server_errors": len(fz.server_errors),
+        "schemathesis": schema_result,
         "codes": dict(fz.codes),
         "examples": [
             {k: e[k] for k in ("method", "transport", "code")} | {"body_hex": e["body"][:64].hex()}

@@ -1,5 +1,6 @@
-"""A short structured fuzzing pass of every service over both transports (benchmarks.fuzz):
-no server error, no crash, every refusal a 4xx-class answer with a message."""
+"""A short structured fuzzing pass of every service over both transports and a short
+schemathesis pass against its OpenAPI document (benchmarks.fuzz): no server error, no crash,
+every refusal a 4xx-class answer with a message."""
 
 from __future__ import annotations
 
@@ -17,9 +18,11 @@ def test_short_fuzz_pass(service, capsys):
     result = json.loads(out.strip().splitlines()[-1])
     assert result["crashes"] == 0, result
     assert result["server_errors"] == 0, result
-    assert result["cases"] >= 100
+    assert result["protobuf_cases"] >= 100
+    schema = result["schemathesis"]  # 20 cases against the OpenAPI document
+    assert schema["cases"] >= 20 and schema["server_errors"] == 0, schema
     assert status == 0
-    for code in result["codes"]:
+    for code in [*result["codes"], *schema["codes"]]:
         assert (
             code in {"OK", "HTTP 200"}
             or code.startswith("HTTP 4")
