@@ -40,21 +40,10 @@ from graspd.client import (
     RobotClient,
     build_detect_request,
 )
-from graspd.processes import machine, percentiles, service_process
+from graspd.processes import machine, percentiles, rss_bytes, service_process
 
 DEFAULT_CLOUD = Path(__file__).resolve().parents[1].parent / "shared/data/real-scans/table_mug.pcd"
 MAX_DURATION_S = 1800.0
-
-
-def rss_bytes(pid: int) -> int | None:
-    """The process's current resident memory (VmRSS), or None where /proc cannot tell."""
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) * 1024
-    except OSError:
-        return None
-    return None
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -95,7 +84,7 @@ def detection_workload(args, server) -> tuple[list[Operation], list]:
 
 def planner_request():
     from graspd import wire
-    from graspd.v1 import grasp_pb2, joints_pb2, planning_pb2
+    from graspd.v1 import joints_pb2, planning_pb2
     from services.common.transforms import quaternions_from_rotations
     from services.planner.robot_model import joint_names
     from services.planner.scenes import box_grasps, tray_scene
@@ -104,14 +93,7 @@ def planner_request():
     batch = box_grasps(scene, 300, seed=1)
     quats = quaternions_from_rotations(batch.rotations)
     return planning_pb2.PlanGraspsRequest(
-        grasps=[
-            grasp_pb2.Grasp(
-                pose=wire.pose(batch.positions[i], quats[i]),
-                width_m=float(batch.widths[i]),
-                score=float(batch.scores[i]),
-            )
-            for i in range(len(batch.positions))
-        ],
+        grasps=wire.grasp_messages(batch.positions, quats, batch.widths, batch.scores),
         cloud=wire.encode_point_cloud(scene.points),
         joint_state=joints_pb2.JointState(
             names=list(joint_names()), positions_rad=[0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]

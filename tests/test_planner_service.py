@@ -8,7 +8,7 @@ import pytest
 from graspd import wire
 from graspd.client import PlannerClient
 from graspd.rpc import GraspdError
-from graspd.v1 import grasp_pb2, joints_pb2, planning_pb2
+from graspd.v1 import joints_pb2, planning_pb2
 from services.common.transforms import quaternions_from_rotations
 from services.planner.api import PlannerSettings, build_server
 from services.planner.inputs import GraspBatch
@@ -37,14 +37,7 @@ def _request(scene, batch, **params) -> planning_pb2.PlanGraspsRequest:
     s, _ = scene
     quats = quaternions_from_rotations(batch.rotations)
     return planning_pb2.PlanGraspsRequest(
-        grasps=[
-            grasp_pb2.Grasp(
-                pose=wire.pose(batch.positions[i], quats[i]),
-                width_m=float(batch.widths[i]),
-                score=float(batch.scores[i]),
-            )
-            for i in range(len(batch.positions))
-        ],
+        grasps=wire.grasp_messages(batch.positions, quats, batch.widths, batch.scores),
         cloud=wire.encode_point_cloud(s.points, dtype="float64"),
         joint_state=joints_pb2.JointState(names=list(joint_names()), positions_rad=Q_NOW),
         params=planning_pb2.PlannerParams(**params),

@@ -9,7 +9,7 @@ from dataclasses import fields as dc_fields
 import numpy as np
 
 from graspd import wire
-from graspd.v1 import detection_pb2, grasp_pb2
+from graspd.v1 import detection_pb2
 from services.common.errors import InvalidArgumentError
 from services.detection.cloud import Box, GraspRegion, ViewCloud
 from services.detection.detector import DetectRequest, DetectResult
@@ -205,15 +205,7 @@ def encode_result(result: DetectResult) -> detection_pb2.DetectGraspsResponse:
     g = result.grasps
     quats = g.quaternions if len(g) else np.zeros((0, 4))
     return detection_pb2.DetectGraspsResponse(
-        grasps=[
-            grasp_pb2.Grasp(
-                pose=wire.pose(g.positions[i], quats[i]),
-                width_m=float(g.widths[i]),
-                score=float(g.scores[i]),
-                sample_point=wire.vector3(g.sample_points[i]),
-            )
-            for i in range(len(g))
-        ],
+        grasps=wire.grasp_messages(g.positions, quats, g.widths, g.scores, g.sample_points),
         frame_id=g.frame_id,
         stats=detection_pb2.DetectionStats(
             points_used=result.points_used,

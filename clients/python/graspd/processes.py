@@ -59,15 +59,24 @@ class ServiceProcess(NamedTuple):
     pid: int
 
 
-def peak_rss_bytes(pid: int) -> int | None:
-    """The process's peak resident memory (VmHWM), or None where /proc cannot tell."""
+def _status_bytes(pid: int, key: str) -> int | None:
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmHWM:"):
+            if line.startswith(key + ":"):
                 return int(line.split()[1]) * 1024
     except OSError:
         return None
     return None
+
+
+def peak_rss_bytes(pid: int) -> int | None:
+    """The process's peak resident memory (VmHWM), or None where /proc cannot tell."""
+    return _status_bytes(pid, "VmHWM")
+
+
+def rss_bytes(pid: int) -> int | None:
+    """The process's current resident memory (VmRSS), or None where /proc cannot tell."""
+    return _status_bytes(pid, "VmRSS")
 
 
 @contextmanager

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from graspd.v1 import geometry_pb2, point_cloud_pb2
+from graspd.v1 import geometry_pb2, grasp_pb2, point_cloud_pb2
 from services.common.errors import InvalidArgumentError
 
 DataType = point_cloud_pb2.PointField.DataType
@@ -52,6 +52,28 @@ def pose(position: Sequence[float], quaternion_xyzw: Sequence[float]) -> geometr
 
 def quaternion_from(m: geometry_pb2.Quaternion) -> np.ndarray:
     return np.array([m.x, m.y, m.z, m.w], dtype=np.float64)
+
+
+def grasp_messages(
+    positions: np.ndarray,
+    quaternions_xyzw: np.ndarray,
+    widths: np.ndarray,
+    scores: np.ndarray,
+    sample_points: np.ndarray | None = None,
+) -> list[grasp_pb2.Grasp]:
+    """Grasp messages for N grasps given as arrays (positions and sample points (N, 3),
+    quaternions (N, 4) x, y, z, w)."""
+    out = []
+    for i in range(len(positions)):
+        g = grasp_pb2.Grasp(
+            pose=pose(positions[i], quaternions_xyzw[i]),
+            width_m=float(widths[i]),
+            score=float(scores[i]),
+        )
+        if sample_points is not None:
+            g.sample_point.CopyFrom(vector3(sample_points[i]))
+        out.append(g)
+    return out
 
 
 def encode_point_cloud(
@@ -181,4 +203,3 @@ def decode_point_cloud(
             )
         out["camera_index"] = col.astype(np.int64)
     return out
-
