@@ -61,3 +61,47 @@ def test_sigterm_drains_in_flight_calls(tmp_path):
         assert "error" not in result, result.get("error")
         assert len(result["grasps"]) > 0
         assert result["done"] > killed, "the call ended before SIGTERM: nothing was drained"
+
+
+def _exited(pid: int) -> bool:
+    """Gone or a zombie (its parent, service_process, reaps it on exit)."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            return any(line.startswith("State:") and "Z" in line for line in f)
+    except FileNotFoundError:
+        return True
+
+
+def test_a_call_outliving_the_grace_period_does_not_keep_the_process_alive(tmp_path):
+    cloud = stereo_cloud(box_mesh((0.05, 0.07, 0.10)), np.array([0.0, 0.0, 0.05]))
+    camera = np.argmax(cloud.seen_by, axis=1)
+    with service_process(
+        "detection",
+        "--representations",
+        "15",
+        "--shutdown-grace-s",
+        "0.5",
+        log_path=tmp_path / "d.log",
+    ) as svc:
+        result = {}
+
+        def call() -> None:
+            try:
+                with DetectionClient(svc.grpc_address, timeout_s=120) as c:
+                    c.detect(cloud.points, cloud.viewpoints, camera, num_samples=20000, seed=1)
+                    result["done"] = time.monotonic()
+            except Exception as exc:  # the server went away mid-call, as it should
+                result["error"] = exc
+
+        t = threading.Thread(target=call)
+        t.start()
+        time.sleep(1.0)  # the detection is running, and runs for longer than the drain
+        killed = time.monotonic()
+        os.kill(svc.pid, signal.SIGTERM)
+        while not _exited(svc.pid) and time.monotonic() - killed < 60:
+            time.sleep(0.1)
+        gone = time.monotonic() - killed
+        t.join(120)
+    assert gone < 15, f"the process took {gone:.1f} s to exit after SIGTERM"
+    assert "done" not in result or result["done"] > killed + gone
+    assert "exiting anyway" in (tmp_path / "d.log").read_text()

@@ -23,7 +23,9 @@ import hmac
 import json
 import logging
 import math
+import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -139,6 +141,8 @@ class ServiceServer:
         self.grpc_port = 0
         self.http_port = 0
         self.on_stop: Callable[[], None] | None = None  # releases the core (after draining)
+        self._in_flight = 0
+        self._in_flight_lock = threading.Lock()
         rps = settings.rate_limit_rps
         self._bucket = TokenBucket(rps, 2.0 * rps) if rps > 0 else None
         self.app = self._build_app()
@@ -313,7 +317,19 @@ class ServiceServer:
         if self._stopping.is_set():
             raise UnavailableError(f"{self.service.short_name} is shutting down")
         request = _parse(method.request_cls, body, json_body)
-        return method.handler(request, deadline)
+        with self._in_flight_lock:
+            self._in_flight += 1
+        try:
+            return method.handler(request, deadline)
+        finally:
+            with self._in_flight_lock:
+                self._in_flight -= 1
+
+    @property
+    def calls_in_flight(self) -> int:
+        """Handlers running now (either transport)."""
+        with self._in_flight_lock:
+            return self._in_flight
 
     # -- gRPC ------------------------------------------------------------------------------
 
@@ -537,4 +553,14 @@ def serve_forever(server: ServiceServer) -> int:
             server.stop(0)
             return 1
     server.stop()
+    stuck = server.calls_in_flight
+    if stuck:
+        # A call still running after the grace period holds a gRPC worker thread, which the
+        # interpreter joins at exit: the process would never end (seen after a SIGTERM during
+        # fuzzing). The drain is over, so leave without waiting for it.
+        log.warning("%d call(s) still running after the grace period: exiting anyway", stuck)
+        logging.shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
     return 0
