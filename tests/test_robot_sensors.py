@@ -107,6 +107,10 @@ def test_render_gives_png_bytes(sim):
     with pytest.raises(InvalidArgumentError) as err:
         sim.render(None, eye=[0, 0, 0], target=[0, 0, np.nan])
     assert err.value.field == "target"
+    # The renderer spun for minutes on a camera 1e7 m away (found by fuzzing).
+    with pytest.raises(InvalidArgumentError) as err:
+        sim.render(None, eye=[1e7, 0, 0], target=[0.6, -0.35, -0.2])
+    assert err.value.field == "eye" and "10 m" in err.value.problem
 
 
 def test_png_encoder_round_trips_through_matplotlib(tmp_path):

@@ -58,6 +58,7 @@ from services.robot.world import box_mesh_arrays, build_world, static_boxes
 
 CAPTURE_MODES = ("passive", "active")
 MAX_SCENE_OBJECTS = 20
+RENDER_REACH_M = 10.0  # how far from the base a custom render camera may be
 # The arm's home, where it waits during pouring and capture and where it releases objects:
 # the gripper pointing down 12 cm above the bin's rim.
 HOME_HEIGHT_ABOVE_BIN = 0.12
@@ -512,6 +513,13 @@ class RobotSim:
             raise InvalidArgumentError("vfov_deg", f"must be in [5, 150] degrees, got {vfov_deg!r}")
         if eye is not None or target is not None:
             e, t = self._point(eye, "eye"), self._point(target, "target")
+            # ER_TINY_RENDERER loops for minutes over a camera kilometres away (fuzzing sent
+            # 1e7 m): the scene is a few metres across, so 10 m from the base is plenty.
+            for name, q in (("eye", e), ("target", t)):
+                if np.linalg.norm(q) > RENDER_REACH_M:
+                    raise InvalidArgumentError(
+                        name, f"must lie within {RENDER_REACH_M:g} m of the robot's base"
+                    )
             if np.linalg.norm(t - e) < 1e-6:
                 raise InvalidArgumentError("target", "must differ from eye")
         else:
