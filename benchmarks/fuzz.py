@@ -29,7 +29,7 @@ import httpx
 import numpy as np
 from google.protobuf import json_format
 from google.protobuf.descriptor import FieldDescriptor
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
 from graspd import wire
@@ -327,21 +327,29 @@ def main(argv: list[str] | None = None) -> int:
     crashes = 0
     with service_process(args.service, *flags) as svc:
         fz = Fuzzer(args.service, svc.grpc_address, svc.http_url, args.seed)
-        methods = sorted(fz.methods)
-        per_method = -(-args.cases // len(methods))
-        for method in methods:
-            strategy = message_strategy(fz.methods[method][0].DESCRIPTOR)
-            run = settings(
-                max_examples=per_method,
-                database=None,
-                derandomize=True,
-                deadline=None,
-                suppress_health_check=list(HealthCheck),
-            )(given(strategy)(_case(fz, method)))
-            run()
-            if not alive(svc.http_url):
-                crashes += 1
+        # Passes over the RPCs until --cases are sent: a request without fields (GetState)
+        # runs out of distinct inputs early, so later passes give its share to the others,
+        # each pass from its own hypothesis seed (deterministic, not a repeat).
+        open_methods = sorted(fz.methods)
+        for pass_no in range(8):
+            if fz.cases >= args.cases or not open_methods or crashes:
                 break
+            share = -(-(args.cases - fz.cases) // len(open_methods))
+            for method in list(open_methods):
+                before = fz.cases
+                strategy = message_strategy(fz.methods[method][0].DESCRIPTOR)
+                run = settings(
+                    max_examples=min(share, args.cases - fz.cases),
+                    database=None,
+                    deadline=None,
+                    suppress_health_check=list(HealthCheck),
+                )(given(strategy)(_case(fz, method)))
+                seed(args.seed * 1000 + pass_no)(run)()
+                if fz.cases - before < share:
+                    open_methods.remove(method)  # its input space is spent
+                if not alive(svc.http_url):
+                    crashes += 1
+                    break
         schema_cases = (
             max(20, args.cases // 10)
             if args.schemathesis_cases is None
