@@ -6,6 +6,7 @@ import os
 import signal
 import threading
 import time
+from contextlib import contextmanager
 
 import grpc
 import numpy as np
@@ -16,7 +17,10 @@ from graspd.processes import service_process
 from tests.scenes import box_mesh, stereo_cloud
 
 
-def test_sigterm_drains_in_flight_calls(tmp_path):
+@contextmanager
+def detection_in_flight(tmp_path, grace_s: str, num_samples: int):
+    """A detection service with ``--shutdown-grace-s grace_s`` and one detection of
+    ``num_samples`` running on it (started a second ago): yields (service, thread, result)."""
     cloud = stereo_cloud(box_mesh((0.05, 0.07, 0.10)), np.array([0.0, 0.0, 0.05]))
     camera = np.argmax(cloud.seen_by, axis=1)
     with service_process(
@@ -24,7 +28,7 @@ def test_sigterm_drains_in_flight_calls(tmp_path):
         "--representations",
         "15",
         "--shutdown-grace-s",
-        "60",
+        grace_s,
         log_path=tmp_path / "d.log",
     ) as svc:
         result = {}
@@ -33,15 +37,20 @@ def test_sigterm_drains_in_flight_calls(tmp_path):
             try:
                 with DetectionClient(svc.grpc_address, timeout_s=120) as c:
                     result["grasps"] = c.detect(
-                        cloud.points, cloud.viewpoints, camera, num_samples=800, seed=1
+                        cloud.points, cloud.viewpoints, camera, num_samples=num_samples, seed=1
                     )
                     result["done"] = time.monotonic()
-            except Exception as exc:  # reported by the assertions below
+            except Exception as exc:  # reported by the callers' assertions
                 result["error"] = exc
 
         t = threading.Thread(target=call)
         t.start()
         time.sleep(1.0)  # the detection is running
+        yield svc, t, result
+
+
+def test_sigterm_drains_in_flight_calls(tmp_path):
+    with detection_in_flight(tmp_path, "60", 800) as (svc, t, result):
         killed = time.monotonic()
         os.kill(svc.pid, signal.SIGTERM)
         with grpc.insecure_channel(svc.grpc_address) as ch:
@@ -73,29 +82,8 @@ def _exited(pid: int) -> bool:
 
 
 def test_a_call_outliving_the_grace_period_does_not_keep_the_process_alive(tmp_path):
-    cloud = stereo_cloud(box_mesh((0.05, 0.07, 0.10)), np.array([0.0, 0.0, 0.05]))
-    camera = np.argmax(cloud.seen_by, axis=1)
-    with service_process(
-        "detection",
-        "--representations",
-        "15",
-        "--shutdown-grace-s",
-        "0.5",
-        log_path=tmp_path / "d.log",
-    ) as svc:
-        result = {}
-
-        def call() -> None:
-            try:
-                with DetectionClient(svc.grpc_address, timeout_s=120) as c:
-                    c.detect(cloud.points, cloud.viewpoints, camera, num_samples=20000, seed=1)
-                    result["done"] = time.monotonic()
-            except Exception as exc:  # the server went away mid-call, as it should
-                result["error"] = exc
-
-        t = threading.Thread(target=call)
-        t.start()
-        time.sleep(1.0)  # the detection is running, and runs for longer than the drain
+    # 20,000 samples run for longer than the 0.5 s grace and the 1 s delay before it.
+    with detection_in_flight(tmp_path, "0.5", 20000) as (svc, t, result):
         killed = time.monotonic()
         os.kill(svc.pid, signal.SIGTERM)
         while not _exited(svc.pid) and time.monotonic() - killed < 60:
