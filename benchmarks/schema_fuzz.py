@@ -8,6 +8,7 @@ a 4xx without the documented error body, or no answer within the call's timeout.
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 
 import requests
@@ -24,8 +25,6 @@ def _bad(status: int, body: bytes) -> bool:
         return status not in (503, 504)
     if status >= 400:
         try:
-            import json
-
             return not json.loads(body)["error"]["message"]
         except (ValueError, KeyError, TypeError):
             return True
