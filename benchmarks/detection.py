@@ -19,6 +19,7 @@ import sys
 
 import numpy as np
 
+from graspd.cli import add_viewpoint_argument
 from services.detection.cloud import ViewCloud
 from services.detection.cloud_files import read_points
 from services.detection.parallel import resolve_workers
@@ -35,14 +36,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--cloud", required=True, help="PCD or PLY file")
     p.add_argument("--num-samples", type=int, default=500)
     p.add_argument("--channels", choices=REPRESENTATIONS, default="15")
-    p.add_argument(
-        "--viewpoint",
-        type=float,
-        nargs=3,
-        action="append",
-        metavar=("X", "Y", "Z"),
-        help="camera position (repeat for several; default: the origin)",
-    )
+    add_viewpoint_argument(p)
     p.add_argument(
         "--no-behind-check",
         action="store_true",

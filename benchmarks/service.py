@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from graspd.cli import add_viewpoint_argument
 from graspd.client import DetectionClient, GraspdError, build_detect_request
 from graspd.processes import machine, percentiles, service_process
 from services.detection.cloud_files import read_points
@@ -36,7 +37,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--concurrency", type=int, default=1)
     p.add_argument("--num-samples", type=int, default=500)
     p.add_argument("--channels", choices=("15", "3"), default="15")
-    p.add_argument("--viewpoint", type=float, nargs=3, action="append", metavar=("X", "Y", "Z"))
+    add_viewpoint_argument(p)
     p.add_argument("--max-concurrent", type=int, default=1, help="the server's detection slots")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)

@@ -415,16 +415,21 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _scan_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scan", help="PCD or PLY file")
+def add_viewpoint_argument(p: argparse.ArgumentParser) -> None:
+    """--viewpoint X Y Z, repeatable (the CLI's and the benchmarks' cameras)."""
     p.add_argument(
         "--viewpoint",
         type=float,
         nargs=3,
         action="append",
         metavar=("X", "Y", "Z"),
-        help="camera position in the cloud's frame (repeat; default: origin)",
+        help="camera position in the cloud's frame (repeat for several; default: the origin)",
     )
+
+
+def _scan_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scan", help="PCD or PLY file")
+    add_viewpoint_argument(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
