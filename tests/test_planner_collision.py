@@ -94,7 +94,7 @@ def test_gripper_sweep_on_poses_grazing_a_single_cube(planner):
     """One voxel, gripper poses placed so that some sphere passes within a few mm of its cube:
     the grid's undecided band is exercised on every pose."""
     rng = np.random.default_rng(7)
-    params = PlannerParams()
+    params = PlannerParams(voxel_size=0.02)
     point = np.array([[0.6, -0.3, 0.0]])
     obstacles = VoxelObstacles(point, 0.02)
     sweep = planner.sweep(params)

@@ -8,7 +8,7 @@ import pytest
 from services.common.errors import InvalidArgumentError
 from services.planner.averaging import averaged_positions
 from services.planner.inputs import GraspBatch
-from services.planner.params import PlannerParams, UtilityWeights
+from services.planner.params import PlannerParams, SceneParams, UtilityWeights
 from services.planner.planning import plan_grasps
 from services.planner.scenes import box_grasps, hand_rotation, tray_scene
 from services.planner.utility import UtilityTerms
@@ -239,3 +239,98 @@ def test_bad_cloud():
     with pytest.raises(InvalidArgumentError) as err:
         plan_grasps(top_down([0.6, -0.35, -0.15]), np.full((3, 3), np.nan), Q_NOW)
     assert err.value.field == "cloud_points"
+
+
+def test_pads_fit_an_object_near_the_fingertips():
+    """GPD's hand stopped high above a short box (its top 4.6 cm past the hand base): the pads
+    move down to GPD's fingertips instead of closing on the box's top edge."""
+    from scipy.spatial import cKDTree
+
+    from services.planner import gripper
+
+    base = np.array([0.6, -0.35, -0.10])
+    grasps = top_down(base + np.array([0.0, 0.0, -0.03]), width=0.05)  # hand base at ``base``
+    assert np.allclose(grasps.positions[0], base)
+    box = block(base + np.array([0.0, 0.0, -0.046 - 0.02]), (0.05, 0.05, 0.04), step=0.004)
+    rot = grasps.rotations
+    depth = gripper.fitted_pad_depths(
+        grasps.positions, rot, box, cKDTree(box), 0.035, 0.03, gripper.DEEPEST_PAD_DEPTH
+    )
+    assert depth[0] == pytest.approx(gripper.DEEPEST_PAD_DEPTH)
+    # a tall box filling the whole region keeps the pads in its middle
+    tall = block(base + np.array([0.0, 0.0, -0.06]), (0.05, 0.05, 0.12), step=0.004)
+    tree = cKDTree(tall)
+    depth = gripper.fitted_pad_depths(grasps.positions, rot, tall, tree, 0.035, 0.03, 0.0415)
+    assert depth[0] == pytest.approx(0.03, abs=0.003)
+    # points beside the pads (outside the gap) or none at all: the default depth
+    beside = box + np.array([0.0, 0.08, 0.0])
+    for cloud in (beside, np.zeros((0, 3))):
+        tree = cKDTree(cloud) if len(cloud) else None
+        depth = gripper.fitted_pad_depths(grasps.positions, rot, cloud, tree, 0.035, 0.03, 0.0415)
+        assert depth[0] == pytest.approx(0.03)
+
+    fitted = plan_grasps(grasps, box, Q_NOW)
+    fixed = plan_grasps(grasps, box, Q_NOW, PlannerParams(fit_pads=False))
+    assert len(fitted.plans) == 1 and len(fixed.plans) == 1, (fitted.pruned, fixed.pruned)
+    p_fit, p_fixed = fitted.plans[0], fixed.plans[0]
+    assert p_fit.pad_depth == pytest.approx(gripper.DEEPEST_PAD_DEPTH)
+    assert p_fixed.pad_depth == pytest.approx(0.03)
+    # the tool goes 1.15 cm further down; the reported hand base is the one GPD gave
+    assert p_fixed.tool_position[2] - p_fit.tool_position[2] == pytest.approx(0.0115, abs=1e-6)
+    assert np.allclose(p_fit.position, base) and np.allclose(p_fixed.position, base)
+
+
+def test_fitted_pads_that_would_hit_the_floor_fall_back_to_the_default_depth():
+    from scipy.spatial import cKDTree
+
+    from services.planner import gripper
+
+    floor_z = -0.24
+    # default pads' tips 7.5 mm above the floor, fitted ones (GPD's fingertips) 2 mm below it
+    base = np.array([0.6, -0.35, floor_z + 0.058])
+    grasps = top_down(base + np.array([0.0, 0.0, -0.03]), width=0.05)
+    # 2 cm tall: its points more than 1 cm above the floor are obstacles (the rest is "floor")
+    flat = block([0.6, -0.35, floor_z + 0.01], (0.05, 0.05, 0.02), step=0.0025)
+    above = flat[flat[:, 2] > floor_z + 0.01]
+    fitted = gripper.fitted_pad_depths(
+        grasps.positions, grasps.rotations, above, cKDTree(above), 0.035, 0.03, 0.0415
+    )
+    assert fitted[0] == pytest.approx(gripper.DEEPEST_PAD_DEPTH)  # the fit wants the fingertips
+    result = plan_grasps(grasps, flat, Q_NOW)
+    assert len(result.plans) == 1, result.pruned
+    assert result.plans[0].pad_depth == pytest.approx(0.03)
+    assert sum(result.pruned.values()) == 0
+    # the fitted depth alone is pruned, and counted once
+    down = np.array([0.0, 0.0, -0.0115])
+    lowered = GraspBatch(grasps.positions + down, grasps.rotations, grasps.widths)
+    alone = plan_grasps(lowered, flat, Q_NOW, PlannerParams(fit_pads=False))
+    assert alone.plans == [] and alone.pruned["collision"] == 1
+    # 4.5 mm higher, the middle depth (half-way to the fingertips) clears the floor
+    higher = GraspBatch(grasps.positions - down * 0.0045 / 0.0115, grasps.rotations, grasps.widths)
+    middle = plan_grasps(higher, flat, Q_NOW)
+    assert len(middle.plans) == 1, middle.pruned
+    half_way = 0.5 * (0.03 + gripper.DEEPEST_PAD_DEPTH)
+    assert middle.plans[0].pad_depth == pytest.approx(half_way, abs=1e-6)
+    two = plan_grasps(higher, flat, Q_NOW, PlannerParams(pad_depth_steps=2))
+    assert two.plans[0].pad_depth == pytest.approx(0.03)
+
+
+def test_the_tray_floors_own_points_are_not_obstacles():
+    """A 2.5 cm block on the tray floor, the floor's points captured around it: the 2 cm cubes
+    of those points would reach 1 cm above the floor, into the pads' tips; the floor is a box
+    of the scene already, so its points are dropped."""
+    floor_z = -0.24
+    centre = np.array([0.6, -0.35, floor_z + 0.0125])
+    grasps = top_down(centre + np.array([0.0, 0.0, 0.016]), width=0.04)  # pad tips 1 cm up
+    block_pts = block(centre, (0.03, 0.03, 0.025), step=0.004)
+    xy = np.stack(np.meshgrid(np.arange(0.50, 0.70, 0.004), np.arange(-0.45, -0.25, 0.004)), -1)
+    # 2 mm up: a depth sensor's noise
+    floor = np.concatenate([xy.reshape(-1, 2), np.full((xy.size // 2, 1), floor_z + 0.002)], 1)
+    floor = floor[np.abs(floor[:, :2] - centre[:2]).max(axis=1) > 0.015]  # under the block
+    cloud = np.concatenate([block_pts, floor])
+    params = PlannerParams(voxel_size=0.02, fit_pads=False)
+    assert len(plan_grasps(grasps, cloud, Q_NOW, params).plans) == 1
+    kept = PlannerParams(
+        voxel_size=0.02, fit_pads=False, scene=SceneParams(surface_points_band=0.0)
+    )
+    assert plan_grasps(grasps, cloud, Q_NOW, kept).pruned["collision"] == 1

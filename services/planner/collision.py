@@ -98,6 +98,42 @@ class ClosingRegions:
         return inside
 
 
+def points_near_boxes(
+    points: np.ndarray, lo: np.ndarray, hi: np.ndarray, band: float
+) -> np.ndarray:
+    """(P,) True where a point lies within ``band`` of any axis-aligned box (lo, hi: (B, 3))."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    near = np.zeros(len(pts), dtype=bool)
+    for b_lo, b_hi in zip(lo, hi, strict=True):
+        gap = np.maximum(np.maximum(b_lo - pts, pts - b_hi), 0.0)
+        near |= np.einsum("pi,pi->p", gap, gap) <= band * band
+    return near
+
+
+def voxel_means(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mean of the points in each occupied cell of a ``size`` grid, and the cells' integer
+    keys: ((C, 3) float64, (C, 3) int64), in key order. ``points`` must not be empty."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    cell = np.floor(pts / size).astype(np.int64)
+    lo = cell.min(axis=0)
+    span = cell.max(axis=0) - lo + 1
+    # one int64 key per cell (row-major over the cloud's cell box): a 1-D unique is many
+    # times faster than np.unique(axis=0) on rows
+    flat = ((cell[:, 0] - lo[0]) * span[1] + (cell[:, 1] - lo[1])) * span[2] + (cell[:, 2] - lo[2])
+    keys_flat, inverse = np.unique(flat, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    count = np.bincount(inverse, minlength=len(keys_flat)).astype(np.float64)
+    means = (
+        np.stack(
+            [np.bincount(inverse, weights=pts[:, i], minlength=len(keys_flat)) for i in range(3)],
+            1,
+        )
+        / count[:, None]
+    )
+    keys = np.stack(np.unravel_index(keys_flat, tuple(span)), 1) + lo
+    return means, keys
+
+
 class VoxelObstacles:
     """The cloud as cubes on a voxel grid, with the two-phase sphere query of the module."""
 
@@ -110,28 +146,9 @@ class VoxelObstacles:
             self.centres = np.zeros((0, 3))
             self.tree = None
             return
-        cell = np.floor(pts / vs).astype(np.int64)
-        lo = cell.min(axis=0)
-        span = cell.max(axis=0) - lo + 1
-        # one int64 key per cell (row-major over the cloud's cell box): a 1-D unique is many
-        # times faster than np.unique(axis=0) on rows
-        flat = ((cell[:, 0] - lo[0]) * span[1] + (cell[:, 1] - lo[1])) * span[2] + (
-            cell[:, 2] - lo[2]
-        )
-        keys_flat, inverse = np.unique(flat, return_inverse=True)
-        inverse = inverse.reshape(-1)
-        count = np.bincount(inverse, minlength=len(keys_flat)).astype(np.float64)
-        self.centres = (
-            np.stack(
-                [
-                    np.bincount(inverse, weights=pts[:, i], minlength=len(keys_flat))
-                    for i in range(3)
-                ],
-                1,
-            )
-            / count[:, None]
-        )
-        keys = np.stack(np.unravel_index(keys_flat, tuple(span)), 1) + lo
+        self.centres, keys = voxel_means(pts, vs)
+        lo = keys.min(axis=0)
+        span = keys.max(axis=0) - lo + 1
         self.tree = cKDTree(self.centres)
         # every cube lies in this box: the occupied cells' box grown by half a voxel
         self.box_lo = lo * vs - self.half

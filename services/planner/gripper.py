@@ -14,10 +14,11 @@ z_tool = a approaches like GPD's hand), position p_tool = p_base + (pad_depth - 
 a, which puts the centre of Baxter's pads ``pad_depth`` along the approach from GPD's hand
 base. Default pad_depth = 3 cm = the middle of GPD's 6 cm closing region: Baxter's pads are
 shorter (3.7 cm) than GPD's fingers, and centring them covers the middle 62 % of the region
-GPD judged, so the pads close on the object whether it fills the region near the base (hand
-pushed until its palm touched) or near the fingertips (pushed until the tips touched
-something below), and the pad ends stop 1.15 cm short of where GPD's fingertips were (which
-is where a top-down GPD hand touches the tray floor).
+GPD judged, and the pad ends stop 1.15 cm short of where GPD's fingertips were (which is where
+a top-down GPD hand touches the tray floor). That misses objects that only reach into the
+region's last centimetres (GPD's push stopped on a fingertip): fitted_pad_depths moves the pads
+of such a grasp down, as far as GPD's fingertips, to centre them on the points between the
+fingers; the planner keeps the 3 cm pose as the fallback when the deeper one collides.
 
 The gripper is symmetric under a half turn about its approach axis, so [c, -b, a] is the same
 grasp; since the tool lies on the w2 axis that is the same arm configuration with right_w2
@@ -35,6 +36,60 @@ GPD_HAND_DEPTH = 0.06  # metres, GPD's finger length (hand.depth of the detectio
 PAD_CENTRE_Z = -0.015  # pad cylinder centre in the fingertip/tool frame (URDF)
 PAD_RADIUS = 0.008
 PAD_LENGTH = 0.037
+# The deepest pad centre: the pads' ends where GPD's fingertips were.
+DEEPEST_PAD_DEPTH = GPD_HAND_DEPTH - 0.5 * PAD_LENGTH
+
+
+def fitted_pad_depths(
+    grasp_positions: np.ndarray,
+    grasp_rotations: np.ndarray,
+    cloud_points: np.ndarray,
+    cloud_tree,
+    half_gap: float,
+    shallowest: float,
+    deepest: float,
+) -> np.ndarray:
+    """(N,) pad depths: per grasp, the pads centred on the extent along the approach of the
+    cloud points they can close on (within ``half_gap`` across, a pad radius along the hand
+    axis, 0..GPD_HAND_DEPTH from the base), clipped to [shallowest, deepest]; ``shallowest``
+    where no point lies there.
+
+    Why: when GPD's push stopped on the fingertips (a finger met something below, or the
+    object only reaches into the last centimetres of the region), the object lies near the
+    tips, and pads fixed at the region's middle close on its top edge or miss it: 1 in 2 of
+    the drops of the 13 December clutter run. ``cloud_tree`` is a scipy cKDTree of
+    ``cloud_points`` (or None for an empty cloud).
+    """
+    pos = np.asarray(grasp_positions, dtype=np.float64).reshape(-1, 3)
+    rot = np.asarray(grasp_rotations, dtype=np.float64).reshape(-1, 3, 3)
+    depths = np.full(len(pos), float(shallowest))
+    if cloud_tree is None or len(pos) == 0:
+        return depths
+    half = 0.5 * GPD_HAND_DEPTH
+    centres = pos + half * rot[:, :, 0]
+    radius = float(np.sqrt(half**2 + half_gap**2 + PAD_RADIUS**2))
+    lists = cloud_tree.query_ball_point(centres, radius)
+    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+    if counts.sum() == 0:
+        return depths
+    owner = np.repeat(np.arange(len(pos)), counts)
+    idx = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists])
+    local = np.einsum("pji,pj->pi", rot[owner], cloud_points[idx] - pos[owner])
+    inside = (
+        (local[:, 0] >= 0.0)
+        & (local[:, 0] <= GPD_HAND_DEPTH)
+        & (np.abs(local[:, 1]) <= half_gap)
+        & (np.abs(local[:, 2]) <= PAD_RADIUS)
+    )
+    owner, x = owner[inside], local[inside, 0]
+    if len(owner) == 0:
+        return depths
+    # owner is sorted (np.repeat): one reduceat per segment instead of ufunc.at
+    found, starts = np.unique(owner, return_index=True)
+    lo = np.minimum.reduceat(x, starts)
+    hi = np.maximum.reduceat(x, starts)
+    depths[found] = np.clip(0.5 * (lo + hi), shallowest, deepest)
+    return depths
 
 
 def tool_rotations(grasp_rotations: np.ndarray) -> np.ndarray:

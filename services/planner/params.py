@@ -50,6 +50,10 @@ class SceneParams:
     tray_wall_height: float = 0.06  # above the table top: 5 cm walls on the 1 cm floor
     tray_wall_thickness: float = 0.01
     include_tray: bool = True
+    # Cloud points within this of a box (the tray floor under the objects, its walls) are the
+    # box itself: dropped from the cloud obstacles, which model the rest (7x the sensors'
+    # axial noise of 1.2-1.5 mm over the tray).
+    surface_points_band: float = 0.01
 
     def boxes(self) -> list[tuple[str, Box]]:
         top = self.table_top_z
@@ -90,6 +94,7 @@ class SceneParams:
     def __post_init__(self) -> None:
         for name in ("table_thickness", "tray_floor", "tray_wall_height", "tray_wall_thickness"):
             positive(getattr(self, name), f"scene.{name}")
+        _non_negative(self.surface_points_band, "scene.surface_points_band")
         for name in ("table_x", "table_y"):
             a, b = getattr(self, name)
             if not (np.isfinite(a) and np.isfinite(b) and a < b):
@@ -122,8 +127,14 @@ class UtilityWeights:
 @dataclass(frozen=True)
 class PlannerParams:
     # Grasp -> gripper (gripper.py): pads centred this far along the approach from GPD's hand
-    # base (the middle of GPD's 6 cm closing region).
+    # base (the middle of GPD's 6 cm closing region), or, with fit_pads, on the cloud points
+    # between the fingers, from pad_depth down to where GPD's fingertips were.
     pad_depth: float = 0.03
+    fit_pads: bool = True
+    # Depths tried for fitted pads, from the fitted one to pad_depth (2 or less: those two); the
+    # first clear one is kept. 3: the middle one keeps the pads of a grasp on a low object
+    # (its tips at the tray floor) as deep as the floor's clearance allows.
+    pad_depth_steps: int = 3
     pregrasp_distance: float = 0.10
     lift_distance: float = 0.15
     # Paper (section V-D): grasps needing a width outside 3-7 cm are pruned.
@@ -183,6 +194,7 @@ class PlannerParams:
         if self.min_width > self.max_width:
             raise InvalidArgumentError("min_width", "must not exceed max_width")
         positive_int(self.approach_arm_samples, "approach_arm_samples")
+        positive_int(self.pad_depth_steps, "pad_depth_steps")
         positive_int(self.max_solutions_per_grasp, "max_solutions_per_grasp")
         positive_int(self.max_follow_solutions, "max_follow_solutions")
         if self.nominal_joints is not None and len(self.nominal_joints) != 7:

@@ -2,7 +2,10 @@
 
 plan_grasps follows the paper's section V-D, batched over all grasps:
 
-1. Width: grasps needing a width outside [min_width, max_width] are pruned ("width").
+1. Width: grasps needing a width outside [min_width, max_width] are pruned ("width"). Pads:
+   each grasp's pads are centred on the cloud points between its fingers along the approach
+   (gripper.fitted_pad_depths, params.fit_pads); a grasp whose pads moved deeper is planned
+   at params.pad_depth too, as its fallback.
 2. IK: every grasp's gripper target (gripper.py) is solved for all solutions on the free-joint
    grid (ik.py), plus each solution's twin with right_w2 turned by pi (the gripper's half-turn
    symmetry); grasps without one are pruned ("no_ik").
@@ -37,6 +40,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from services.planner import gripper
 from services.planner.averaging import averaged_positions
@@ -44,7 +48,9 @@ from services.planner.collision import (
     ClosingRegions,
     StaticObstacles,
     VoxelObstacles,
+    points_near_boxes,
     spheres_hit_boxes,
+    voxel_means,
 )
 from services.planner.collision_model import (
     GROUP_PAIRS,
@@ -70,6 +76,7 @@ from services.planner.robot_model import ArmModel, right_arm
 from services.planner.utility import TERMS, utility_terms
 
 PRUNE_REASONS = ("width", "no_ik", "joint_limits", "collision")
+PAD_FIT_CELL = 0.003  # m, the cloud's resolution for fitting the pads
 
 
 @dataclass(frozen=True)
@@ -90,6 +97,7 @@ class Plan:
     score: float  # detector score (NaN if none)
     utility: float
     terms: dict[str, float]  # utility.TERMS -> value (units in utility.py)
+    pad_depth: float = 0.03  # m along the approach from ``position`` to the pads' centre
 
 
 @dataclass(frozen=True)
@@ -422,6 +430,13 @@ class Planner:
         lower, upper = self.arm.lower, self.arm.upper
         grasps = validate_grasps(grasps)
         cloud = validate_cloud(cloud_points)
+        scene_lo, scene_hi, scene_grid = self.scene_obstacles(params)
+        # The table and the tray are boxes already, exactly: their own points (the tray floor
+        # under every object) would add cubes on top of them, which at 2 cm reach a centimetre
+        # above the floor and prune every grasp of a low object.
+        cloud = cloud[
+            ~points_near_boxes(cloud, scene_lo, scene_hi, params.scene.surface_points_band)
+        ]
         q_now = validate_joint_state(joint_state, lower, upper, "joint_state", self.arm.joint_names)
         q_ref = (
             q_now
@@ -441,8 +456,38 @@ class Planner:
         width_ok = (grasps.widths >= params.min_width) & (grasps.widths <= params.max_width)
         pruned["width"] = int((~width_ok).sum())
         gi = np.flatnonzero(width_ok)
+        # Pads fitted to what lies between the fingers (gripper.fitted_pad_depths). A grasp
+        # whose pads moved deeper is planned at pad_depth_steps depths, fitted first and
+        # params.pad_depth last (the deeper pads may meet the tray or what lies below): gi
+        # holds one entry per (grasp, depth) and each entry's base is moved along its approach
+        # by (its depth - params.pad_depth), so that every later step (IK, collisions,
+        # averaging, utility) places its pads there with the one pad_depth. A grasp keeps its
+        # first entry that survives; it is pruned for its last entry's reason.
+        t = time.perf_counter()
+        depth = np.full(len(gi), params.pad_depth)
+        if params.fit_pads and len(gi) and len(cloud):
+            # 3 mm cell means: a third of the points of a 2-sensor capture, depths within 1.5 mm
+            fit_cloud = voxel_means(cloud, PAD_FIT_CELL)[0]
+            fitted = gripper.fitted_pad_depths(
+                grasps.positions[gi],
+                grasps.rotations[gi],
+                fit_cloud,
+                cKDTree(fit_cloud),
+                0.5 * self.dims.open_gap,
+                params.pad_depth,
+                max(params.pad_depth, gripper.DEEPEST_PAD_DEPTH),
+            )
+            deeper = fitted > params.pad_depth + 1e-4
+            # fitted, then evenly up to params.pad_depth: the first that is clear is kept
+            steps = np.linspace(1.0, 0.0, max(params.pad_depth_steps, 2))[1:]
+            extra = fitted[deeper] - params.pad_depth
+            gi = np.concatenate([gi, *([gi[deeper]] * len(steps))])
+            depth = np.concatenate([fitted, *(params.pad_depth + f * extra for f in steps)])
         rot = gripper.tool_rotations(grasps.rotations[gi])
-        pos = gripper.tool_positions(grasps.positions[gi], grasps.rotations[gi], params.pad_depth)
+        shift = (depth - params.pad_depth)[:, None] * grasps.rotations[gi][:, :, 0]
+        bases = grasps.positions[gi] + shift
+        pos = gripper.tool_positions(bases, grasps.rotations[gi], params.pad_depth)
+        seconds["pad_fit"] = time.perf_counter() - t
 
         # 2. IK, with the w2 half-turn twins
         t = time.perf_counter()
@@ -462,8 +507,6 @@ class Planner:
         keep = self.arm.within_limits(q, params.joint_limit_margin)
         q, owner, branch, flip = q[keep], owner[keep], branch[keep], flip[keep]
         has_margin = np.bincount(owner, minlength=len(gi)) > 0
-        pruned["no_ik"] = int((~has_ik).sum())
-        pruned["joint_limits"] = int((has_ik & ~has_margin).sum())
 
         # nearest solutions to the reference first, max_solutions_per_grasp of them
         dist = np.linalg.norm(q - q_ref, axis=1)
@@ -481,7 +524,6 @@ class Planner:
         # 4. collisions
         t = time.perf_counter()
         obstacles = VoxelObstacles(cloud, params.voxel_size)
-        scene_lo, scene_hi, scene_grid = self.scene_obstacles(params)
         region_lo, region_hi = gripper.closing_region(
             self.dims.open_gap, 0.5 * params.voxel_size, self.dims.palm_z
         )
@@ -528,16 +570,30 @@ class Planner:
         row_configs = np.zeros((len(owner), params.approach_arm_samples + 1, 7))
         if len(rows):
             row_configs[rows] = configs
-        survivors = np.flatnonzero(best >= 0)
         reached = np.zeros(len(gi), dtype=bool)
         reached[owner[rows[ik_ok]]] = True
         failed = has_margin & (best < 0)
-        pruned["collision"] = int((failed & (~grip_ok | reached)).sum())
-        pruned["no_ik"] += int((failed & grip_ok & ~reached).sum())
+        reason = np.select(
+            [~has_ik, ~has_margin, failed & (~grip_ok | reached), failed],
+            ["no_ik", "joint_limits", "collision", "no_ik"],
+            default="",
+        )
+        # per grasp: its first surviving entry (fitted before fallback), else the last entry's
+        # reason (np.unique's first index of the reversed array is the last entry)
+        alive = best >= 0
+        first_alive = np.full(n, -1, dtype=np.int64)
+        alive_rows = np.flatnonzero(alive)[::-1]
+        first_alive[gi[alive_rows]] = alive_rows
+        survivors = np.sort(first_alive[first_alive >= 0])
+        grasp_ids, last_rev = np.unique(gi[::-1], return_index=True)
+        last = len(gi) - 1 - last_rev
+        dead = last[first_alive[grasp_ids] < 0]
+        for name, count in zip(*np.unique(reason[dead], return_counts=True), strict=True):
+            pruned[str(name)] += int(count)
 
         # 5. averaging
         t = time.perf_counter()
-        final_pos = grasps.positions[gi[survivors]].copy()
+        final_pos = bases[survivors].copy()
         final_rows = best[survivors]
         final_q = row_configs[final_rows]  # (S, A + 1, 7)
         averaged = np.zeros(len(survivors), dtype=bool)
@@ -595,7 +651,8 @@ class Planner:
         a_count = params.approach_arm_samples
         q_grasp = final_q[:, a_count - 1]
         g_rot = grasps.rotations[gi[survivors]]
-        centres = final_pos + params.pad_depth * g_rot[:, :, 0]
+        # ranked on GPD's own grasp (its closing region's middle), whatever depth the pads took
+        centres = final_pos - shift[survivors] + params.pad_depth * g_rot[:, :, 0]
         widths = grasps.widths[gi[survivors]]
         terms = utility_terms(centres, g_rot[:, :, 0], widths, q_grasp, q_ref)
         util = terms.utility(params.utility)
@@ -607,7 +664,8 @@ class Planner:
         plans = [
             Plan(
                 grasp_index=int(gi[survivors[k]]),
-                position=final_pos[k],
+                position=final_pos[k] - shift[survivors[k]],
+                pad_depth=float(depth[survivors[k]]),
                 rotation=g_rot[k],
                 averaged=bool(averaged[k]),
                 neighbours=int(neighbours[k]),
