@@ -61,17 +61,25 @@ class ClutterConfig:
     # "hundreds of grasp candidates"): the best max_grasps of those scoring at least min_score.
     min_score: float = 0.5
     max_grasps: int = 300
-    # The hand GPD searches for: Baxter's gripper as GPD's Baxter configuration models it
-    # (1 cm fingers, 9 cm outer diameter = at most 7 cm between the fingers, 6 cm deep, 2 cm
-    # high, 1.5 cm initial bite). The shipped networks were trained with GPD's default 12 cm
-    # hand; a narrower hand changes the closing region the images cover.
+    # The hand GPD searches for: the one the shipped networks were trained with (GPD's default:
+    # 1 cm fingers, 12 cm outer diameter, 6 cm deep, 2 cm high, 1 cm initial bite), since the
+    # grasp images are the closing region scaled to the unit cube and a 9 cm hand (GPD's
+    # Baxter configuration) shows the network images 4/3 larger than any it learnt from.
+    # Baxter's width range comes from the aperture filter instead, so that the best max_grasps
+    # are grasps the gripper can make (the planner prunes its 3-7 cm again). From 4 cm, not 3:
+    # in five trial rounds (seed 0, rounds 0-4, three planner variants) 2 of 21 grasps measured
+    # 3-4 cm wide held, against 85 of 151 wider: the pads close to 3 cm, and what is that thin
+    # here is a screwdriver, a banana or a clamp's handle, which pivots about the two point
+    # contacts once lifted off-centre.
     hand: tuple[tuple[str, float], ...] = (
         ("finger_width_m", 0.01),
-        ("outer_diameter_m", 0.09),
+        ("outer_diameter_m", 0.12),
         ("depth_m", 0.06),
         ("height_m", 0.02),
-        ("init_bite_m", 0.015),
+        ("init_bite_m", 0.01),
     )
+    min_aperture_m: float = 0.04
+    max_aperture_m: float = 0.07
     max_attempts: int = 30
     no_grasp_limit: int = 3
     same_failure_limit: int = 3
@@ -262,6 +270,8 @@ class ClutterRunner:
         req.params.num_samples = c.num_samples
         req.params.min_score = c.min_score
         req.params.max_grasps = c.max_grasps
+        req.params.min_aperture_m = c.min_aperture_m
+        req.params.max_aperture_m = c.max_aperture_m
         for name, value in c.hand:
             setattr(req.hand, name, value)
         req.params.seed = seed * 100 + attempt

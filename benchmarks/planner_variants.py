@@ -1,0 +1,133 @@
+"""Planner variants on simulated tray scenes: how many plans each leaves, and whether its best
+plan holds the object in physics.
+
+    python -m benchmarks.planner_variants [--seeds 0,1,2] [--objects a,b,c] [--execute 1] --json
+
+In process, no services: the robot simulation pours a scene (ten objects drawn by the seed, or
+--objects), captures it with the passive sensors, the detector finds grasps as the clutter
+runner asks for them (graspd.clutter.ClutterConfig: its hand, apertures, min_score and
+max_grasps), and every variant plans the same grasps on the same cloud. With --execute K the
+best K plans of each variant are executed, each on the scene poured again from its seed.
+Variants (PlannerParams): default; paper_cubes_with_floor (the tray's own points kept as
+obstacles); fixed_pads (pads at the closing region's middle); 1cm_cubes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+
+from graspd.clutter import ClutterConfig
+from services.detection.cloud import ViewCloud
+from services.detection.detector import Detector, DetectRequest
+from services.detection.hand import HandGeometry
+from services.detection.params import CandidateParams
+from services.planner.inputs import GraspBatch
+from services.planner.params import PlannerParams, SceneParams
+from services.planner.planning import plan_grasps
+from services.robot.sim import GraspPlan, RobotSim
+
+VARIANTS = {
+    "default": PlannerParams(),
+    "paper_cubes_with_floor": PlannerParams(scene=SceneParams(surface_points_band=0.0)),
+    "fixed_pads": PlannerParams(fit_pads=False),
+    "1cm_cubes": PlannerParams(voxel_size=0.01),
+}
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", default="0,1,2")
+    p.add_argument("--objects", default=None, help="comma-separated names (default: drawn)")
+    p.add_argument("--variants", default=",".join(VARIANTS))
+    p.add_argument("--execute", type=int, default=0, help="best plans to execute per variant")
+    p.add_argument("--json", action="store_true")
+    return p.parse_args(argv)
+
+
+def runner_hand() -> HandGeometry:
+    h = dict(ClutterConfig().hand)
+    return HandGeometry(
+        finger_width=h["finger_width_m"],
+        outer_diameter=h["outer_diameter_m"],
+        depth=h["depth_m"],
+        height=h["height_m"],
+        init_bite=h["init_bite_m"],
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    names = args.objects.split(",") if args.objects else None
+    variants = args.variants.split(",")
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        print(f"unknown variants {unknown}; known: {list(VARIANTS)}", file=sys.stderr)
+        return 2
+    cfg = ClutterConfig()
+    params = CandidateParams(
+        num_samples=cfg.num_samples,
+        min_aperture=cfg.min_aperture_m,
+        max_aperture=cfg.max_aperture_m,
+    )
+    detector = Detector()
+    detector.load()
+    rows = []
+    with RobotSim() as sim:
+        for seed in map(int, args.seeds.split(",")):
+            sim.reset_scene(seed, object_names=names)
+            cap = sim.capture("passive")
+            cloud = ViewCloud.create(
+                cap.points, viewpoints=cap.viewpoints, camera_index=cap.camera_index
+            )
+            det = detector.detect(
+                DetectRequest(
+                    cloud=cloud,
+                    hand=runner_hand(),
+                    params=replace(params, seed=seed),
+                    min_score=cfg.min_score,
+                    max_grasps=cfg.max_grasps,
+                )
+            )
+            g = det.grasps
+            batch = GraspBatch(g.positions, g.rotations, g.widths, g.scores)
+            q = sim.state().joint_positions
+            for name in variants:
+                result = plan_grasps(batch, cap.points, q, VARIANTS[name])
+                outcomes = []
+                for plan in result.plans[: args.execute]:
+                    sim.reset_scene(seed, object_names=names)
+                    out = sim.execute_plan(GraspPlan(plan.pregrasp, plan.grasp, plan.lift))
+                    outcomes.append(out.cause if not out.success else "success")
+                row = {
+                    "seed": seed,
+                    "variant": name,
+                    "grasps": len(g),
+                    "plans": len(result.plans),
+                    "pruned": result.pruned,
+                    "executed": outcomes,
+                    "plan_seconds": round(result.seconds["total"], 3),
+                }
+                rows.append(row)
+                if not args.json:
+                    print(json.dumps(row), flush=True)
+            sim.reset_scene(seed, object_names=names)
+    totals = {
+        v: {
+            "plans": sum(r["plans"] for r in rows if r["variant"] == v),
+            "executed": sum(len(r["executed"]) for r in rows if r["variant"] == v),
+            "successes": sum(r["executed"].count("success") for r in rows if r["variant"] == v),
+        }
+        for v in variants
+    }
+    if args.json:
+        print(json.dumps({"scenes": rows, "totals": totals}))
+    else:
+        print(json.dumps(totals))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
