@@ -56,8 +56,9 @@ def fitted_pad_depths(
 
     Why: when GPD's push stopped on the fingertips (a finger met something below, or the
     object only reaches into the last centimetres of the region), the object lies near the
-    tips, and pads fixed at the region's middle close on its top edge or miss it: 1 in 2 of
-    the drops of the 13 December clutter run. ``cloud_tree`` is a scipy cKDTree of
+    tips, and pads fixed at the region's middle close on its top edge or miss it (a Rubik's
+    cube in a passive scene, its top 1.4 cm between GPD's fingertips: the pads' ends reached
+    2.5 mm below its top and it slipped out). ``cloud_tree`` is a scipy cKDTree of
     ``cloud_points`` (or None for an empty cloud).
     """
     pos = np.asarray(grasp_positions, dtype=np.float64).reshape(-1, 3)
@@ -68,27 +69,22 @@ def fitted_pad_depths(
     half = 0.5 * GPD_HAND_DEPTH
     centres = pos + half * rot[:, :, 0]
     radius = float(np.sqrt(half**2 + half_gap**2 + PAD_RADIUS**2))
-    lists = cloud_tree.query_ball_point(centres, radius)
-    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
-    if counts.sum() == 0:
-        return depths
-    owner = np.repeat(np.arange(len(pos)), counts)
-    idx = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists])
-    local = np.einsum("pji,pj->pi", rot[owner], cloud_points[idx] - pos[owner])
-    inside = (
-        (local[:, 0] >= 0.0)
-        & (local[:, 0] <= GPD_HAND_DEPTH)
-        & (np.abs(local[:, 1]) <= half_gap)
-        & (np.abs(local[:, 2]) <= PAD_RADIUS)
-    )
-    owner, x = owner[inside], local[inside, 0]
-    if len(owner) == 0:
-        return depths
-    # owner is sorted (np.repeat): one reduceat per segment instead of ufunc.at
-    found, starts = np.unique(owner, return_index=True)
-    lo = np.minimum.reduceat(x, starts)
-    hi = np.maximum.reduceat(x, starts)
-    depths[found] = np.clip(0.5 * (lo + hi), shallowest, deepest)
+    lists = cloud_tree.query_ball_point(centres, radius, return_sorted=False)
+    pts = np.asarray(cloud_points, dtype=np.float64)
+    # one small (K, 3) @ (3, 3) per grasp: faster than gathering a rotation per point pair
+    for g, near in enumerate(lists):
+        if not near:
+            continue
+        local = (pts[near] - pos[g]) @ rot[g]
+        x = local[
+            (local[:, 0] >= 0.0)
+            & (local[:, 0] <= GPD_HAND_DEPTH)
+            & (np.abs(local[:, 1]) <= half_gap)
+            & (np.abs(local[:, 2]) <= PAD_RADIUS),
+            0,
+        ]
+        if len(x):
+            depths[g] = min(max(0.5 * (x.min() + x.max()), shallowest), deepest)
     return depths
 
 

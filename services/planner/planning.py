@@ -76,7 +76,8 @@ from services.planner.robot_model import ArmModel, right_arm
 from services.planner.utility import TERMS, utility_terms
 
 PRUNE_REASONS = ("width", "no_ik", "joint_limits", "collision")
-PAD_FIT_CELL = 0.003  # m, the cloud's resolution for fitting the pads
+PAD_FIT_CELL = 0.005  # m, the cloud's resolution for fitting the pads
+PAD_FIT_MIN_SHIFT = 0.0025  # m, the least move of the pads worth planning
 
 
 @dataclass(frozen=True)
@@ -466,7 +467,7 @@ class Planner:
         t = time.perf_counter()
         depth = np.full(len(gi), params.pad_depth)
         if params.fit_pads and len(gi) and len(cloud):
-            # 3 mm cell means: a third of the points of a 2-sensor capture, depths within 1.5 mm
+            # 5 mm cell means: a ninth of the points of a 2-sensor capture, depths within 2.5 mm
             fit_cloud = voxel_means(cloud, PAD_FIT_CELL)[0]
             fitted = gripper.fitted_pad_depths(
                 grasps.positions[gi],
@@ -477,7 +478,9 @@ class Planner:
                 params.pad_depth,
                 max(params.pad_depth, gripper.DEEPEST_PAD_DEPTH),
             )
-            deeper = fitted > params.pad_depth + 1e-4
+            # a few millimetres deeper is not worth a second plan: those keep pad_depth
+            fitted[fitted < params.pad_depth + PAD_FIT_MIN_SHIFT] = params.pad_depth
+            deeper = fitted > params.pad_depth
             # fitted, then evenly up to params.pad_depth: the first that is clear is kept
             steps = np.linspace(1.0, 0.0, max(params.pad_depth_steps, 2))[1:]
             extra = fitted[deeper] - params.pad_depth
