@@ -129,3 +129,33 @@ def test_gripper_width_within_range_is_accepted(sim):
     )
     outcome = sim.execute_plan(narrow)
     assert outcome.success, outcome
+
+
+def test_planner_variants_benchmark_reports_every_variant(capsys):
+    """benchmarks.planner_variants end to end on one small scene: detector, planner variants
+    and one execution each, one JSON object out."""
+    import json
+
+    from benchmarks.planner_variants import main
+
+    rc = main(
+        [
+            "--seeds",
+            "0",
+            "--objects",
+            "077_rubiks_cube,061_foam_brick",
+            "--variants",
+            "default,fixed_pads",
+            "--execute",
+            "1",
+            "--json",
+        ]
+    )
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert [r["variant"] for r in out["scenes"]] == ["default", "fixed_pads"]
+    for row in out["scenes"]:
+        assert row["grasps"] > 0 and row["plans"] > 0, row
+        assert len(row["executed"]) == 1
+    assert set(out["totals"]) == {"default", "fixed_pads"}
+    assert main(["--variants", "nonsense"]) == 2
