@@ -5,7 +5,9 @@ plan_grasps follows the paper's section V-D, batched over all grasps:
 1. Width: grasps needing a width outside [min_width, max_width] are pruned ("width"). Pads:
    each grasp's pads are centred on the cloud points between its fingers along the approach
    (gripper.fitted_pad_depths, params.fit_pads); a grasp whose pads moved deeper is planned
-   at params.pad_depth too, as its fallback.
+   at params.pad_depth_steps depths from there back to params.pad_depth, and keeps the first
+   that passes. The cloud's points within scene.surface_points_band of the table and tray are
+   dropped first: those boxes model them.
 2. IK: every grasp's gripper target (gripper.py) is solved for all solutions on the free-joint
    grid (ik.py), plus each solution's twin with right_w2 turned by pi (the gripper's half-turn
    symmetry); grasps without one are pruned ("no_ik").
