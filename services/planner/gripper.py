@@ -18,7 +18,8 @@ GPD judged, and the pad ends stop 1.15 cm short of where GPD's fingertips were (
 a top-down GPD hand touches the tray floor). That misses objects that only reach into the
 region's last centimetres (GPD's push stopped on a fingertip): fitted_pad_depths moves the pads
 of such a grasp down, as far as GPD's fingertips, to centre them on the points between the
-fingers; the planner keeps the 3 cm pose as the fallback when the deeper one collides.
+fingers; the planner keeps shallower poses (half-way, then 3 cm) as fallbacks when the deeper
+one collides.
 
 The gripper is symmetric under a half turn about its approach axis, so [c, -b, a] is the same
 grasp; since the tool lies on the w2 axis that is the same arm configuration with right_w2
