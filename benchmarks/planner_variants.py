@@ -24,6 +24,7 @@ from services.detection.cloud import ViewCloud
 from services.detection.detector import Detector, DetectRequest
 from services.detection.hand import HandGeometry
 from services.detection.params import CandidateParams
+from services.detection.wire import _HAND_FIELDS as HAND_FIELDS
 from services.planner.inputs import GraspBatch
 from services.planner.params import PlannerParams, SceneParams
 from services.planner.planning import plan_grasps
@@ -48,14 +49,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def runner_hand() -> HandGeometry:
-    h = dict(ClutterConfig().hand)
-    return HandGeometry(
-        finger_width=h["finger_width_m"],
-        outer_diameter=h["outer_diameter_m"],
-        depth=h["depth_m"],
-        height=h["height_m"],
-        init_bite=h["init_bite_m"],
-    )
+    """The runner's hand (its proto field names) as the detection service decodes it."""
+    return HandGeometry(**{HAND_FIELDS[name]: v for name, v in ClutterConfig().hand})
 
 
 def main(argv: list[str] | None = None) -> int:
