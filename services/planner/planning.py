@@ -111,6 +111,75 @@ class PlanResult:
     seconds: dict[str, float] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class _Entries:
+    """Steps 2-4 for a batch of entries (grasp at one pad depth): per entry, then per row
+    (an IK solution that passed the joint-limit margin, sorted by entry then distance)."""
+
+    rot: np.ndarray  # (E, 3, 3) tool rotation
+    pos: np.ndarray  # (E, 3) tool position
+    depth: np.ndarray  # (E,) pad depth
+    shift: np.ndarray  # (E, 3) base moved by this along the approach
+    bases: np.ndarray  # (E, 3) moved hand base
+    q: np.ndarray  # (R, 7)
+    owner: np.ndarray  # (R,) entry
+    branch: np.ndarray  # (R,)
+    flip: np.ndarray  # (R,) the w2 half-turn twin
+    row_configs: np.ndarray  # (R, A + 1, 7) pre-grasp .. grasp, lift (zeros where not followed)
+    has_ik: np.ndarray  # (E,)
+    has_margin: np.ndarray  # (E,)
+    grip_ok: np.ndarray  # (E,)
+    reached: np.ndarray  # (E,) a row followed to the pre-grasp and lift
+    best: np.ndarray  # (E,) row of the plan, -1 if none
+
+    @property
+    def failed(self) -> np.ndarray:
+        return self.has_margin & (self.best < 0)
+
+    @staticmethod
+    def concatenate(parts: list[_Entries], approach_samples: int) -> _Entries:
+        """One batch; rows and entries renumbered."""
+        if not parts:
+            z3, zb = np.zeros((0, 3)), np.zeros(0, bool)
+            return _Entries(
+                np.zeros((0, 3, 3)),
+                z3,
+                np.zeros(0),
+                z3,
+                z3,
+                np.zeros((0, 7)),
+                np.zeros(0, np.int64),
+                np.zeros(0, np.int64),
+                zb,
+                np.zeros((0, approach_samples + 1, 7)),
+                zb,
+                zb,
+                zb,
+                zb,
+                np.zeros(0, np.int64),
+            )
+        e_off = np.cumsum([0] + [len(p.rot) for p in parts[:-1]])
+        r_off = np.cumsum([0] + [len(p.q) for p in parts[:-1]])
+        cat = np.concatenate
+        return _Entries(
+            cat([p.rot for p in parts]),
+            cat([p.pos for p in parts]),
+            cat([p.depth for p in parts]),
+            cat([p.shift for p in parts]),
+            cat([p.bases for p in parts]),
+            cat([p.q for p in parts]),
+            cat([p.owner + o for p, o in zip(parts, e_off, strict=True)]),
+            cat([p.branch for p in parts]),
+            cat([p.flip for p in parts]),
+            cat([p.row_configs for p in parts]),
+            cat([p.has_ik for p in parts]),
+            cat([p.has_margin for p in parts]),
+            cat([p.grip_ok for p in parts]),
+            cat([p.reached for p in parts]),
+            cat([np.where(p.best >= 0, p.best + o, -1) for p, o in zip(parts, r_off, strict=True)]),
+        )
+
+
 class Planner:
     """Holds what a plan needs that does not change between calls (models, IK constants)."""
 
@@ -419,6 +488,118 @@ class Planner:
             chunk = params.max_follow_solutions
         return configs, ik_ok, clear
 
+    def _plan_entries(
+        self,
+        ik,
+        rot,
+        pos,
+        depth,
+        shift,
+        bases,
+        q_ref,
+        obstacles,
+        region_lo,
+        region_hi,
+        scene_lo,
+        scene_hi,
+        scene_grid,
+        params,
+        seconds,
+    ) -> _Entries:
+        """Steps 2-4 for a batch of entries (tool poses): IK, joint-limit margin, collisions."""
+        n = len(rot)
+        # 2. IK, with the w2 half-turn twins
+        t = time.perf_counter()
+        sol = ik.solve(rot, pos)
+        q, owner, branch = sol.q, sol.pose_index, sol.branch.astype(np.int64)
+        flipped = q.copy()
+        flipped[:, 6] -= np.pi * np.sign(flipped[:, 6] + 1e-12)
+        twin = self.arm.within_limits(flipped)
+        q = np.concatenate([q, flipped[twin]])
+        owner = np.concatenate([owner, owner[twin]])
+        branch = np.concatenate([branch, branch[twin]])
+        flip = np.concatenate([np.zeros(len(sol), bool), np.ones(int(twin.sum()), bool)])
+        has_ik = np.bincount(owner, minlength=n) > 0
+        seconds["ik"] = seconds.get("ik", 0.0) + time.perf_counter() - t
+
+        # 3. joint-limit margin
+        keep = self.arm.within_limits(q, params.joint_limit_margin)
+        q, owner, branch, flip = q[keep], owner[keep], branch[keep], flip[keep]
+        has_margin = np.bincount(owner, minlength=n) > 0
+
+        # nearest solutions to the reference first, max_follow_solutions of them
+        dist = np.linalg.norm(q - q_ref, axis=1)
+        order = _lexsort_owner_dist(owner, dist)
+        owner, q, branch, flip = owner[order], q[order], branch[order], flip[order]
+        keep = _rank_within(owner, np.ones(len(owner), bool)) < params.max_follow_solutions
+        owner, q, branch, flip = owner[keep], q[keep], branch[keep], flip[keep]
+
+        # 4. collisions
+        t = time.perf_counter()
+        regions = ClosingRegions(rot, pos, region_lo, region_hi)
+        candidates = np.flatnonzero(has_margin)
+        grip_ok = np.zeros(n, dtype=bool)
+        if len(candidates):
+            grip_ok[candidates] = self._gripper_clear(
+                rot[candidates],
+                pos[candidates],
+                obstacles,
+                region_lo,
+                region_hi,
+                scene_lo,
+                scene_hi,
+                params,
+            )
+        seconds["collision_gripper"] = (
+            seconds.get("collision_gripper", 0.0) + time.perf_counter() - t
+        )
+        # pre-grasp, approach and lift on each solution's branch, for the nearest
+        # max_follow_solutions; then collisions for the nearest max_solutions_per_grasp of
+        # those that made it
+        rows = np.flatnonzero(grip_ok[owner])
+        configs, ik_ok, clear = self._first_clear_rows(
+            ik,
+            rot,
+            pos,
+            q,
+            branch,
+            flip,
+            owner,
+            rows,
+            n,
+            obstacles,
+            regions,
+            scene_grid,
+            params,
+        )
+        seconds["collision"] = seconds.get("collision", 0.0) + time.perf_counter() - t
+        best = np.full(n, -1, dtype=np.int64)
+        # rows are sorted by (owner, dist): the first clear row of an entry is its best
+        rev = rows[clear][::-1]
+        best[owner[rev]] = rev
+        row_configs = np.zeros((len(owner), params.approach_arm_samples + 1, 7))
+        if len(rows):
+            row_configs[rows] = configs
+        reached = np.zeros(n, dtype=bool)
+        reached[owner[rows[ik_ok]]] = True
+        return _Entries(
+            rot,
+            pos,
+            depth,
+            shift,
+            bases,
+            q,
+            owner,
+            branch,
+            flip,
+            row_configs,
+            has_ik,
+            has_margin,
+            grip_ok,
+            reached,
+            best,
+        )
+
     # -- the plan ---------------------------------------------------------------------------------
 
     def plan(
@@ -460,14 +641,16 @@ class Planner:
         pruned["width"] = int((~width_ok).sum())
         gi = np.flatnonzero(width_ok)
         # Pads fitted to what lies between the fingers (gripper.fitted_pad_depths). A grasp
-        # whose pads moved deeper is planned at pad_depth_steps depths, fitted first and
-        # params.pad_depth last (the deeper pads may meet the tray or what lies below): gi
-        # holds one entry per (grasp, depth) and each entry's base is moved along its approach
-        # by (its depth - params.pad_depth), so that every later step (IK, collisions,
-        # averaging, utility) places its pads there with the one pad_depth. A grasp keeps its
-        # first entry that survives; it is pruned for its last entry's reason.
+        # whose pads moved deeper is planned at up to pad_depth_steps depths, fitted first and
+        # params.pad_depth last (the deeper pads may meet the tray or what lies below), each
+        # level only for the grasps that failed every depth before it. An entry is one (grasp,
+        # depth): gi holds its grasp, and its base is moved along its approach by (its depth -
+        # params.pad_depth), so that every later step (IK, collisions, averaging, utility)
+        # places its pads there with the one pad_depth. A grasp keeps its first entry that
+        # survives; it is pruned for its last entry's reason.
         t = time.perf_counter()
-        depth = np.full(len(gi), params.pad_depth)
+        extra = np.zeros(len(gi))
+        fractions = [1.0]
         if params.fit_pads and len(gi) and len(cloud):
             # 5 mm cell means: a ninth of the points of a 2-sensor capture, depths within 2.5 mm
             fit_cloud = voxel_means(cloud, PAD_FIT_CELL)[0]
@@ -481,105 +664,57 @@ class Planner:
                 max(params.pad_depth, gripper.DEEPEST_PAD_DEPTH),
             )
             # a few millimetres deeper is not worth a second plan: those keep pad_depth
-            fitted[fitted < params.pad_depth + PAD_FIT_MIN_SHIFT] = params.pad_depth
-            deeper = fitted > params.pad_depth
-            # fitted, then evenly up to params.pad_depth: the first that is clear is kept
-            steps = np.linspace(1.0, 0.0, max(params.pad_depth_steps, 2))[1:]
-            extra = fitted[deeper] - params.pad_depth
-            gi = np.concatenate([gi, *([gi[deeper]] * len(steps))])
-            depth = np.concatenate([fitted, *(params.pad_depth + f * extra for f in steps)])
-        rot = gripper.tool_rotations(grasps.rotations[gi])
-        shift = (depth - params.pad_depth)[:, None] * grasps.rotations[gi][:, :, 0]
-        bases = grasps.positions[gi] + shift
-        pos = gripper.tool_positions(bases, grasps.rotations[gi], params.pad_depth)
+            extra = np.where(
+                fitted < params.pad_depth + PAD_FIT_MIN_SHIFT, 0.0, fitted - params.pad_depth
+            )
+            # fitted, then evenly up to params.pad_depth
+            fractions = list(np.linspace(1.0, 0.0, max(params.pad_depth_steps, 2)))
         seconds["pad_fit"] = time.perf_counter() - t
 
-        # 2. IK, with the w2 half-turn twins
-        t = time.perf_counter()
-        sol = ik.solve(rot, pos)
-        q, owner, branch = sol.q, sol.pose_index, sol.branch.astype(np.int64)
-        flipped = q.copy()
-        flipped[:, 6] -= np.pi * np.sign(flipped[:, 6] + 1e-12)
-        twin = self.arm.within_limits(flipped)
-        q = np.concatenate([q, flipped[twin]])
-        owner = np.concatenate([owner, owner[twin]])
-        branch = np.concatenate([branch, branch[twin]])
-        flip = np.concatenate([np.zeros(len(sol), bool), np.ones(int(twin.sum()), bool)])
-        has_ik = np.bincount(owner, minlength=len(gi)) > 0
-        seconds["ik"] = time.perf_counter() - t
-
-        # 3. joint-limit margin
-        keep = self.arm.within_limits(q, params.joint_limit_margin)
-        q, owner, branch, flip = q[keep], owner[keep], branch[keep], flip[keep]
-        has_margin = np.bincount(owner, minlength=len(gi)) > 0
-
-        # nearest solutions to the reference first, max_solutions_per_grasp of them
-        dist = np.linalg.norm(q - q_ref, axis=1)
-        order = _lexsort_owner_dist(owner, dist)
-        owner, q, branch, flip, dist = (
-            owner[order],
-            q[order],
-            branch[order],
-            flip[order],
-            dist[order],
-        )
-        keep = _rank_within(owner, np.ones(len(owner), bool)) < params.max_follow_solutions
-        owner, q, branch, flip, dist = owner[keep], q[keep], branch[keep], flip[keep], dist[keep]
-
-        # 4. collisions
-        t = time.perf_counter()
         obstacles = VoxelObstacles(cloud, params.voxel_size)
         region_lo, region_hi = gripper.closing_region(
             self.dims.open_gap, 0.5 * params.voxel_size, self.dims.palm_z
         )
-        regions = ClosingRegions(rot, pos, region_lo, region_hi)
-        candidates = np.flatnonzero(has_margin)
-        grip_ok = np.zeros(len(gi), dtype=bool)
-        if len(candidates):
-            grip_ok[candidates] = self._gripper_clear(
-                rot[candidates],
-                pos[candidates],
-                obstacles,
-                region_lo,
-                region_hi,
-                scene_lo,
-                scene_hi,
-                params,
+        levels: list[tuple[np.ndarray, _Entries]] = []
+        pending = np.arange(len(gi))
+        for level, f in enumerate(fractions):
+            if level:
+                failed = levels[-1][1].best < 0
+                pending = pending[failed & (extra[pending] > 0)]
+            if len(pending) == 0:
+                break
+            d = params.pad_depth + f * extra[pending]
+            g_rot = grasps.rotations[gi[pending]]
+            lvl_shift = (d - params.pad_depth)[:, None] * g_rot[:, :, 0]
+            lvl_bases = grasps.positions[gi[pending]] + lvl_shift
+            levels.append(
+                (
+                    pending,
+                    self._plan_entries(
+                        ik,
+                        gripper.tool_rotations(g_rot),
+                        gripper.tool_positions(lvl_bases, g_rot, params.pad_depth),
+                        d,
+                        lvl_shift,
+                        lvl_bases,
+                        q_ref,
+                        obstacles,
+                        region_lo,
+                        region_hi,
+                        scene_lo,
+                        scene_hi,
+                        scene_grid,
+                        params,
+                        seconds,
+                    ),
+                )
             )
-        seconds["collision_gripper"] = time.perf_counter() - t
-        # pre-grasp, approach and lift on each solution's branch, for the nearest
-        # max_follow_solutions; then collisions for the nearest max_solutions_per_grasp of
-        # those that made it
-        rows = np.flatnonzero(grip_ok[owner])
-        configs, ik_ok, clear = self._first_clear_rows(
-            ik,
-            rot,
-            pos,
-            q,
-            branch,
-            flip,
-            owner,
-            rows,
-            len(gi),
-            obstacles,
-            regions,
-            scene_grid,
-            params,
-        )
-        seconds["collision"] = time.perf_counter() - t
-        good_rows = rows[clear]
-        best = np.full(len(gi), -1, dtype=np.int64)
-        # rows are sorted by (owner, dist): the first clear row of a grasp is its best
-        rev = good_rows[::-1]
-        best[owner[rev]] = rev
-        row_configs = np.zeros((len(owner), params.approach_arm_samples + 1, 7))
-        if len(rows):
-            row_configs[rows] = configs
-        reached = np.zeros(len(gi), dtype=bool)
-        reached[owner[rows[ik_ok]]] = True
-        failed = has_margin & (best < 0)
+        gi = gi[np.concatenate([p for p, _ in levels])] if levels else gi[:0]
+        e = _Entries.concatenate([x for _, x in levels], params.approach_arm_samples)
+        rot, depth, shift, bases = e.rot, e.depth, e.shift, e.bases
+        q, branch, flip, row_configs, best = e.q, e.branch, e.flip, e.row_configs, e.best
         reason = np.select(
-            [~has_ik, ~has_margin, failed & (~grip_ok | reached), failed],
+            [~e.has_ik, ~e.has_margin, e.failed & (~e.grip_ok | e.reached), e.failed],
             ["no_ik", "joint_limits", "collision", "no_ik"],
             default="",
         )
