@@ -8,7 +8,7 @@ import pytest
 
 from services.common.errors import InvalidArgumentError
 from services.robot.scripted import object_footprint, topdown_grasp_on, topdown_plan
-from services.robot.settings import SimSettings
+from services.robot.settings import PhysicsSettings, SimSettings
 from services.robot.sim import GraspPlan, RobotSim
 
 BRICK = "061_foam_brick"  # 5.1 x 5.3 x 7.8 cm, 28 g
@@ -69,6 +69,24 @@ def test_fingers_landing_on_the_top_is_a_collision_before_closing(sim):
     assert outcome.cause == "collision_before_closing"
     assert outcome.collision_with == f"object 0 ({BRICK})"
     assert "close" not in outcome.sim_seconds  # the fingers never closed
+
+
+def _banana_held_off_centre(sim) -> str:
+    """Banana alone, grasped top-down across it 5 cm along its length from its centre."""
+    state = sim.reset_scene(0, ["011_banana"])
+    f = object_footprint(sim, state.objects_in_tray[0].object_id)
+    centre = np.asarray(f["centre"])[:2] + 0.05 * np.asarray(f["wide_axis"])
+    z = max(float(f["centre"][2]) - 0.01, sim.settings.layout.tray_floor_top_z + 0.012)
+    return sim.execute_plan(topdown_plan(sim, centre, z, f["narrow_axis"])).cause
+
+
+def test_pad_torsional_friction_holds_a_long_object_gripped_off_centre(sim, tmp_path):
+    """Point contacts without torsional friction let the banana pivot out between the pads;
+    the pads' contact-patch friction (PhysicsSettings.pad_spinning_friction) holds it."""
+    assert _banana_held_off_centre(sim) == "none"
+    physics = PhysicsSettings(pad_spinning_friction=0.0)
+    with RobotSim(SimSettings(physics=physics, cache_dir=tmp_path)) as point_contacts:
+        assert _banana_held_off_centre(point_contacts) == "slipped_or_dropped"
 
 
 def valid_plan(sim):

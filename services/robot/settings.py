@@ -31,7 +31,18 @@ class PhysicsSettings:
     finger_lateral_friction: float = 1.0
     object_lateral_friction: float = 0.7  # objects held with 0.5-1.0
     surface_lateral_friction: float = 0.6  # table, tray, bin, ground
-    spinning_friction: float = 0.0
+    spinning_friction: float = 0.0  # objects and surfaces
+    # Torsional friction of the finger pads, in metres: Bullet's contacts are points, which
+    # resist no twist about the contact normal, so an object held off its centre of mass
+    # pivots freely between the pads (a screwdriver turned 66 degrees and touched down). A
+    # rubber pad pressed on an object touches it on a patch; a disc of radius a under uniform
+    # pressure resists a twist of up to (2/3) mu a N. Bullet's limit is this coefficient times
+    # the object's lateral friction times N (measured: a sphere on a plane starts to spin
+    # between 0.8 and 1.2 of it), so the coefficient is (2/3) a: 0.0027 m for a = 4 mm, half
+    # the pad's 8 mm radius. Measured on five long objects alone in the tray (banana, two
+    # clamps, two screwdrivers; seeds 0-3, the best 3 plans each): 7 of 22 held against 0 of 22
+    # without it; the clamps dropped either way.
+    pad_spinning_friction: float = 0.0027
     rolling_friction: float = 0.0
     restitution: float = 0.0
     # Bullet's deactivation: a body at rest for 2 s sleeps (skipped by the solver) until an

@@ -138,7 +138,7 @@ def build_world(
             robot.body,
             link,
             lateralFriction=physics.finger_lateral_friction,
-            spinningFriction=physics.spinning_friction,
+            spinningFriction=physics.pad_spinning_friction,
             rollingFriction=physics.rolling_friction,
             physicsClientId=client,
         )
