@@ -334,3 +334,29 @@ def test_the_tray_floors_own_points_are_not_obstacles():
         voxel_size=0.02, fit_pads=False, scene=SceneParams(surface_points_band=0.0)
     )
     assert plan_grasps(grasps, cloud, Q_NOW, kept).pruned["collision"] == 1
+
+
+def test_pads_that_would_close_on_a_sliver_are_pruned_for_width():
+    """GPD's width spans its whole closing region; the pads touch only their own footprint. A
+    5 cm cap near the hand base over a 1.4 cm plate where the pads are (a clamp's jaw over its
+    handle): GPD's 5 cm is within 3-7 cm, the pads' 1.4 cm is not."""
+    from scipy.spatial import cKDTree
+
+    from services.planner import gripper
+
+    centre = np.array([0.6, -0.35, -0.15])
+    plate = block(centre, (0.03, 0.014, 0.03), step=0.002)
+    cap = block(centre + np.array([0.0, 0.0, 0.025]), (0.03, 0.05, 0.006), step=0.002)
+    cloud = np.concatenate([plate, cap])
+    grasps = top_down(centre, width=0.05)
+    spans = gripper.pad_spans(
+        grasps.positions, grasps.rotations, np.array([0.03]), cloud, cKDTree(cloud), 0.035
+    )
+    assert spans[0] == pytest.approx(0.014, abs=1e-6)
+    result = plan_grasps(grasps, cloud, Q_NOW)
+    assert result.plans == [] and result.pruned["width"] == 1
+    unchecked = plan_grasps(grasps, cloud, Q_NOW, PlannerParams(check_pad_width=False))
+    assert len(unchecked.plans) == 1, unchecked.pruned
+    # a 4 cm block where the pads are is planned with the check on
+    solid = block(centre, (0.03, 0.04, 0.03), step=0.002)
+    assert len(plan_grasps(grasps, solid, Q_NOW).plans) == 1

@@ -89,6 +89,47 @@ def fitted_pad_depths(
     return depths
 
 
+def pad_spans(
+    grasp_positions: np.ndarray,
+    grasp_rotations: np.ndarray,
+    pad_depths: np.ndarray,
+    cloud_points: np.ndarray,
+    cloud_tree,
+    half_gap: float,
+) -> np.ndarray:
+    """(N,) width across (along the binormal) of the cloud points within the pads' footprint:
+    ``pad_depths`` +- half a pad length along the approach, a pad radius along the hand axis,
+    within ``half_gap`` across; 0 where no point lies there.
+
+    Why: GPD's width spans its whole 6 x 2 cm closing region, while Baxter's pads touch only
+    what lies in their 3.7 x 1.6 cm. On a clamp GPD measured 5.5 cm (jaw and handle together)
+    where the pads met a handle under 3 cm thick and closed on nothing.
+    """
+    pos = np.asarray(grasp_positions, dtype=np.float64).reshape(-1, 3)
+    rot = np.asarray(grasp_rotations, dtype=np.float64).reshape(-1, 3, 3)
+    depth = np.asarray(pad_depths, dtype=np.float64).reshape(-1)
+    spans = np.zeros(len(pos))
+    if cloud_tree is None or len(pos) == 0:
+        return spans
+    centres = pos + depth[:, None] * rot[:, :, 0]
+    radius = float(np.sqrt((0.5 * PAD_LENGTH) ** 2 + half_gap**2 + PAD_RADIUS**2))
+    lists = cloud_tree.query_ball_point(centres, radius, return_sorted=False)
+    pts = np.asarray(cloud_points, dtype=np.float64)
+    for g, near in enumerate(lists):
+        if not near:
+            continue
+        local = (pts[near] - centres[g]) @ rot[g]
+        y = local[
+            (np.abs(local[:, 0]) <= 0.5 * PAD_LENGTH)
+            & (np.abs(local[:, 1]) <= half_gap)
+            & (np.abs(local[:, 2]) <= PAD_RADIUS),
+            1,
+        ]
+        if len(y):
+            spans[g] = y.max() - y.min()
+    return spans
+
+
 def tool_rotations(grasp_rotations: np.ndarray) -> np.ndarray:
     """(N, 3, 3) GPD hand rotations [a, b, c] -> right_gripper rotations [-c, b, a]."""
     r = np.asarray(grasp_rotations, dtype=np.float64)

@@ -140,6 +140,14 @@ class PlannerParams:
     # Paper (section V-D): grasps needing a width outside 3-7 cm are pruned.
     min_width: float = 0.03
     max_width: float = 0.07
+    # The same minimum for what lies where Baxter's pads will be (gripper.pad_spans): an entry
+    # (grasp at one pad depth) whose pads would span less of the cloud than min_width -
+    # pad_width_tolerance would close on nothing or on a sliver, and is pruned ("width"). The
+    # tolerance because a cloud's span falls short of the surface's by up to its point spacing.
+    # Measured on lone clamps: the pads spanned 1.9-2.4 cm where GPD measured 5.4-6.5 cm, and
+    # closed on nothing or slipped; every banana grasp that held spanned 3.3 cm or more.
+    check_pad_width: bool = True
+    pad_width_tolerance: float = 0.004
     # Paper: "prune grasps that are very close to the joint limits". 0.05 rad (2.9 degrees)
     # on every joint of the grasp configuration.
     joint_limit_margin: float = 0.05
@@ -187,6 +195,7 @@ class PlannerParams:
             "finger_slot_offset",
             "average_distance",
             "average_angle",
+            "pad_width_tolerance",
         ):
             _non_negative(getattr(self, name), name)
         for name in ("min_width", "max_width", "voxel_size", "approach_step", "max_joint_step"):

@@ -6,8 +6,10 @@ plan_grasps follows the paper's section V-D, batched over all grasps:
    each grasp's pads are centred on the cloud points between its fingers along the approach
    (gripper.fitted_pad_depths, params.fit_pads); a grasp whose pads moved deeper is planned
    at params.pad_depth_steps depths from there back to params.pad_depth, and keeps the first
-   that passes. The cloud's points within scene.surface_points_band of the table and tray are
-   dropped first: those boxes model them.
+   that passes. An entry (grasp at one pad depth) whose pads would span less of the cloud than
+   min_width (less a tolerance) is pruned for width too (gripper.pad_spans,
+   params.check_pad_width). The cloud's points within scene.surface_points_band of the table
+   and tray are dropped first: those boxes model them.
 2. IK: every grasp's gripper target (gripper.py) is solved for all solutions on the free-joint
    grid (ik.py), plus each solution's twin with right_w2 turned by pi (the gripper's half-turn
    symmetry); grasps without one are pruned ("no_ik").
@@ -38,7 +40,7 @@ plan_grasps follows the paper's section V-D, batched over all grasps:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import lru_cache
 
 import numpy as np
@@ -119,6 +121,7 @@ class _Entries:
     rot: np.ndarray  # (E, 3, 3) tool rotation
     pos: np.ndarray  # (E, 3) tool position
     depth: np.ndarray  # (E,) pad depth
+    narrow: np.ndarray  # (E,) the pads would span less of the cloud than min_width
     shift: np.ndarray  # (E, 3) base moved by this along the approach
     bases: np.ndarray  # (E, 3) moved hand base
     q: np.ndarray  # (R, 7)
@@ -137,47 +140,18 @@ class _Entries:
         return self.has_margin & (self.best < 0)
 
     @staticmethod
-    def concatenate(parts: list[_Entries], approach_samples: int) -> _Entries:
-        """One batch; rows and entries renumbered."""
-        if not parts:
-            z3, zb = np.zeros((0, 3)), np.zeros(0, bool)
-            return _Entries(
-                np.zeros((0, 3, 3)),
-                z3,
-                np.zeros(0),
-                z3,
-                z3,
-                np.zeros((0, 7)),
-                np.zeros(0, np.int64),
-                np.zeros(0, np.int64),
-                zb,
-                np.zeros((0, approach_samples + 1, 7)),
-                zb,
-                zb,
-                zb,
-                zb,
-                np.zeros(0, np.int64),
-            )
+    def concatenate(parts: list[_Entries]) -> _Entries:
+        """One batch (of at least one part); rows and entries renumbered."""
         e_off = np.cumsum([0] + [len(p.rot) for p in parts[:-1]])
         r_off = np.cumsum([0] + [len(p.q) for p in parts[:-1]])
-        cat = np.concatenate
-        return _Entries(
-            cat([p.rot for p in parts]),
-            cat([p.pos for p in parts]),
-            cat([p.depth for p in parts]),
-            cat([p.shift for p in parts]),
-            cat([p.bases for p in parts]),
-            cat([p.q for p in parts]),
-            cat([p.owner + o for p, o in zip(parts, e_off, strict=True)]),
-            cat([p.branch for p in parts]),
-            cat([p.flip for p in parts]),
-            cat([p.row_configs for p in parts]),
-            cat([p.has_ik for p in parts]),
-            cat([p.has_margin for p in parts]),
-            cat([p.grip_ok for p in parts]),
-            cat([p.reached for p in parts]),
-            cat([np.where(p.best >= 0, p.best + o, -1) for p, o in zip(parts, r_off, strict=True)]),
+        out = {
+            f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(_Entries)
+        }
+        out["owner"] = np.concatenate([p.owner + o for p, o in zip(parts, e_off, strict=True)])
+        out["best"] = np.concatenate(
+            [np.where(p.best >= 0, p.best + o, -1) for p, o in zip(parts, r_off, strict=True)]
         )
+        return _Entries(**out)
 
 
 class Planner:
@@ -494,6 +468,7 @@ class Planner:
         rot,
         pos,
         depth,
+        narrow,
         shift,
         bases,
         q_ref,
@@ -506,7 +481,8 @@ class Planner:
         params,
         seconds,
     ) -> _Entries:
-        """Steps 2-4 for a batch of entries (tool poses): IK, joint-limit margin, collisions."""
+        """Steps 2-4 for a batch of entries (tool poses): IK, joint-limit margin, collisions.
+        Entries flagged ``narrow`` are solved (for has_ik) but planned no further."""
         n = len(rot)
         # 2. IK, with the w2 half-turn twins
         t = time.perf_counter()
@@ -521,6 +497,8 @@ class Planner:
         flip = np.concatenate([np.zeros(len(sol), bool), np.ones(int(twin.sum()), bool)])
         has_ik = np.bincount(owner, minlength=n) > 0
         seconds["ik"] = seconds.get("ik", 0.0) + time.perf_counter() - t
+        keep = ~narrow[owner]  # too narrow where the pads will be: pruned for width
+        q, owner, branch, flip = q[keep], owner[keep], branch[keep], flip[keep]
 
         # 3. joint-limit margin
         keep = self.arm.within_limits(q, params.joint_limit_margin)
@@ -583,21 +561,22 @@ class Planner:
         reached = np.zeros(n, dtype=bool)
         reached[owner[rows[ik_ok]]] = True
         return _Entries(
-            rot,
-            pos,
-            depth,
-            shift,
-            bases,
-            q,
-            owner,
-            branch,
-            flip,
-            row_configs,
-            has_ik,
-            has_margin,
-            grip_ok,
-            reached,
-            best,
+            rot=rot,
+            pos=pos,
+            depth=depth,
+            narrow=narrow,
+            shift=shift,
+            bases=bases,
+            q=q,
+            owner=owner,
+            branch=branch,
+            flip=flip,
+            row_configs=row_configs,
+            has_ik=has_ik,
+            has_margin=has_margin,
+            grip_ok=grip_ok,
+            reached=reached,
+            best=best,
         )
 
     # -- the plan ---------------------------------------------------------------------------------
@@ -640,6 +619,9 @@ class Planner:
         width_ok = (grasps.widths >= params.min_width) & (grasps.widths <= params.max_width)
         pruned["width"] = int((~width_ok).sum())
         gi = np.flatnonzero(width_ok)
+        if len(gi) == 0:
+            seconds["total"] = time.perf_counter() - t0
+            return PlanResult([], pruned, n, seconds)
         # Pads fitted to what lies between the fingers (gripper.fitted_pad_depths). A grasp
         # whose pads moved deeper is planned at up to pad_depth_steps depths, fitted first and
         # params.pad_depth last (the deeper pads may meet the tray or what lies below), each
@@ -651,14 +633,18 @@ class Planner:
         t = time.perf_counter()
         extra = np.zeros(len(gi))
         fractions = [1.0]
-        if params.fit_pads and len(gi) and len(cloud):
-            # 5 mm cell means: a ninth of the points of a 2-sensor capture, depths within 2.5 mm
+        # 5 mm cell means: a ninth of the points of a 2-sensor capture; a cell's mean lies on a
+        # flat face through it, so depths and spans move by less than the cell
+        fit_cloud, fit_tree = cloud[:0], None
+        if (params.fit_pads or params.check_pad_width) and len(cloud):
             fit_cloud = voxel_means(cloud, PAD_FIT_CELL)[0]
+            fit_tree = cKDTree(fit_cloud)
+        if params.fit_pads and fit_tree is not None:
             fitted = gripper.fitted_pad_depths(
                 grasps.positions[gi],
                 grasps.rotations[gi],
                 fit_cloud,
-                cKDTree(fit_cloud),
+                fit_tree,
                 0.5 * self.dims.open_gap,
                 params.pad_depth,
                 max(params.pad_depth, gripper.DEEPEST_PAD_DEPTH),
@@ -675,6 +661,8 @@ class Planner:
         region_lo, region_hi = gripper.closing_region(
             self.dims.open_gap, 0.5 * params.voxel_size, self.dims.palm_z
         )
+        # what the pads will touch must be at least min_width across (gripper.pad_spans)
+        span_tree = fit_tree if params.check_pad_width else None
         levels: list[tuple[np.ndarray, _Entries]] = []
         pending = np.arange(len(gi))
         for level, f in enumerate(fractions):
@@ -687,6 +675,19 @@ class Planner:
             g_rot = grasps.rotations[gi[pending]]
             lvl_shift = (d - params.pad_depth)[:, None] * g_rot[:, :, 0]
             lvl_bases = grasps.positions[gi[pending]] + lvl_shift
+            narrow = np.zeros(len(pending), dtype=bool)
+            if span_tree is not None:
+                t = time.perf_counter()
+                spans = gripper.pad_spans(
+                    grasps.positions[gi[pending]],
+                    g_rot,
+                    d,
+                    fit_cloud,
+                    span_tree,
+                    0.5 * self.dims.open_gap,
+                )
+                narrow = spans < params.min_width - params.pad_width_tolerance
+                seconds["pad_width"] = seconds.get("pad_width", 0.0) + time.perf_counter() - t
             levels.append(
                 (
                     pending,
@@ -695,6 +696,7 @@ class Planner:
                         gripper.tool_rotations(g_rot),
                         gripper.tool_positions(lvl_bases, g_rot, params.pad_depth),
                         d,
+                        narrow,
                         lvl_shift,
                         lvl_bases,
                         q_ref,
@@ -709,13 +711,13 @@ class Planner:
                     ),
                 )
             )
-        gi = gi[np.concatenate([p for p, _ in levels])] if levels else gi[:0]
-        e = _Entries.concatenate([x for _, x in levels], params.approach_arm_samples)
+        gi = gi[np.concatenate([p for p, _ in levels])]
+        e = _Entries.concatenate([x for _, x in levels])
         rot, depth, shift, bases = e.rot, e.depth, e.shift, e.bases
         q, branch, flip, row_configs, best = e.q, e.branch, e.flip, e.row_configs, e.best
         reason = np.select(
-            [~e.has_ik, ~e.has_margin, e.failed & (~e.grip_ok | e.reached), e.failed],
-            ["no_ik", "joint_limits", "collision", "no_ik"],
+            [e.narrow, ~e.has_ik, ~e.has_margin, e.failed & (~e.grip_ok | e.reached), e.failed],
+            ["width", "no_ik", "joint_limits", "collision", "no_ik"],
             default="",
         )
         # per grasp: its first surviving entry (fitted before fallback), else the last entry's
