@@ -66,11 +66,10 @@ class ClutterConfig:
     # grasp images are the closing region scaled to the unit cube and a 9 cm hand (GPD's
     # Baxter configuration) shows the network images 4/3 larger than any it learnt from.
     # Baxter's width range comes from the aperture filter instead, so that the best max_grasps
-    # are grasps the gripper can make (the planner prunes its 3-7 cm again). From 4 cm, not 3:
-    # in five trial rounds (seed 0, rounds 0-4, three planner variants) 2 of 21 grasps measured
-    # 3-4 cm wide held, against 85 of 151 wider: the pads close to 3 cm, and what is that thin
-    # here is a screwdriver, a banana or a clamp's handle, which pivots about the two point
-    # contacts once lifted off-centre.
+    # are grasps the gripper can make: the paper's 3-7 cm, which the planner prunes again. (4 cm
+    # until the pads had torsional friction: before, 2 of 21 grasps measured 3-4 cm wide held
+    # in trial rounds, long thin objects pivoting out between two point contacts; with it,
+    # lone bananas held 15 of 16 grasps, most of them 3.1-4.0 cm.)
     hand: tuple[tuple[str, float], ...] = (
         ("finger_width_m", 0.01),
         ("outer_diameter_m", 0.12),
@@ -78,7 +77,7 @@ class ClutterConfig:
         ("height_m", 0.02),
         ("init_bite_m", 0.01),
     )
-    min_aperture_m: float = 0.04
+    min_aperture_m: float = 0.03
     max_aperture_m: float = 0.07
     max_attempts: int = 30
     no_grasp_limit: int = 3
