@@ -134,3 +134,39 @@ def test_chunked_images_equal_one_call_and_fill_every_channel(box_candidates):
     chunked = cs.images(params)  # one chunk per CPU, each writing into its slice
     assert np.array_equal(direct, chunked)
     assert direct.any(axis=(0, 2, 3)).all(), "every channel holds something"
+
+
+@pytest.mark.parametrize("rep", ["15", "12", "3", "kappler"])
+@pytest.mark.parametrize("axis", [1, 2])
+def test_mirrored_images_equal_the_images_of_the_mirrored_hand(box_candidates, rep, axis):
+    """mirror_images matches grasp_images of the hand frame with column ``axis`` negated.
+
+    A hand frame with its binormal (or hand axis) negated sees the world mirrored in that
+    axis: exactly the example a mirror-image object gives the unchanged hand.
+    """
+    import torch
+
+    from services.detection.training.mirror import mirror_images
+
+    cs = box_candidates
+    params = ImageParams(rep)
+    a = cs.images(params)
+    flipped = cs.grasps.rotations.copy()
+    flipped[:, :, axis] *= -1.0
+    g = Grasps(cs.grasps.positions, flipped, cs.grasps.widths)
+    # Same points between the fingers, with the mirrored local coordinates.
+    local = cs.closing.local.copy()
+    local[:, axis] *= -1.0
+    closing = ClosingRegionPoints(cs.closing.candidate, cs.closing.point, local)
+    b = grasp_images(g, closing, cs.prepared.normals, cs.prepared.visibility, HAND, params)
+    m = mirror_images(torch.from_numpy(a), rep, axis).numpy()
+    assert a.any()
+    # The 3-channel image looks along the hand axis and holds normals only: the hand-axis
+    # reflection leaves it as it is. Every other case changes.
+    assert np.array_equal(a, m) == (rep == "3" and axis == 2)
+    diff = np.abs(m.astype(np.int16) - b.astype(np.int16))
+    # Inverted heights land within one unit of rounding; a point exactly on a voxel boundary
+    # may fall in the neighbouring voxel on the other side.
+    assert (diff > 1).mean() < 0.002
+    twice = mirror_images(torch.from_numpy(m), rep, axis).numpy()
+    assert np.abs(twice.astype(np.int16) - a.astype(np.int16)).max() <= 1

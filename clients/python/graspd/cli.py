@@ -384,6 +384,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         seed=args.seed,
         eval_every=args.eval_every,
         checkpoint_every=args.checkpoint_every,
+        mirror=args.mirror,
     )
     meta = train(data, args.out, args.channels, solver, test, args.init, progress=not args.quiet)
     last = meta["curve"][-1] if meta["curve"] else {}
@@ -537,6 +538,11 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--eval-every", type=int, default=500)
     tr.add_argument("--checkpoint-every", type=int, default=500)
     tr.add_argument("--no-eval", action="store_true", help="no learning curve on the test split")
+    tr.add_argument(
+        "--mirror",
+        action="store_true",
+        help="reflect examples along the binormal and hand axis at random (augmentation)",
+    )
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(fn=cmd_train)
 

@@ -26,6 +26,7 @@ from services.detection.lenet import LeNet
 from services.detection.parallel import available_cpus
 from services.detection.training.dataset import LoadedData
 from services.detection.training.metrics import summary
+from services.detection.training.mirror import random_mirrors
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,9 @@ class SolverParams:
     checkpoint_every: int = 500
     eval_every: int = 500
     eval_examples: int = 4000
+    # Reflect each training example along the binormal and the hand axis at random
+    # (training/mirror.py); off reproduces the paper's plain training.
+    mirror: bool = False
 
 
 @dataclass
@@ -94,6 +98,8 @@ def train(
     state = TrainState()
     rng = np.random.default_rng(solver.seed)
     order, pos = rng.permutation(len(data.labels)), 0
+    # Its own stream, so that switching mirroring on leaves the batch order as it was.
+    mirror_rng = np.random.default_rng([solver.seed, 1])
     if ckpt_path.exists():
         ck = torch.load(ckpt_path, map_location="cpu", weights_only=False)
         net.load_state_dict(ck["model"])
@@ -101,6 +107,8 @@ def train(
         state = TrainState(**ck["state"])
         rng.bit_generator.state = ck["rng"]
         order, pos = ck["order"], ck["pos"]
+        if "mirror_rng" in ck:  # absent from checkpoints written before mirroring existed
+            mirror_rng.bit_generator.state = ck["mirror_rng"]
     eval_idx = None
     if test is not None:
         pick = np.random.default_rng(solver.seed + 1)
@@ -127,6 +135,8 @@ def train(
         idx = np.sort(order[pos : pos + solver.batch_size])
         pos += solver.batch_size
         x = torch.from_numpy(data.images[idx])
+        if solver.mirror:
+            x = random_mirrors(x, representation, mirror_rng)
         lr = solver.base_lr * (1 + solver.gamma * state.iteration) ** -solver.power
         for g in opt.param_groups:
             g["lr"] = lr
@@ -159,6 +169,7 @@ def train(
                     "optimizer": opt.state_dict(),
                     "state": asdict(state),
                     "rng": rng.bit_generator.state,
+                    "mirror_rng": mirror_rng.bit_generator.state,
                     "order": order,
                     "pos": pos,
                 },
