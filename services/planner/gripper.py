@@ -41,6 +41,36 @@ PAD_LENGTH = 0.037
 DEEPEST_PAD_DEPTH = GPD_HAND_DEPTH - 0.5 * PAD_LENGTH
 
 
+def _pairs_near(
+    centres: np.ndarray, rot: np.ndarray, cloud_points: np.ndarray, cloud_tree, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(owner (P,), local (P, 3)): every cloud point within ``radius`` of each centre, in that
+    grasp's hand frame relative to its centre. All pairs at once: one gather, one product."""
+    lists = cloud_tree.query_ball_point(centres, radius, return_sorted=False)
+    counts = np.fromiter((len(x) for x in lists), np.int64, len(lists))
+    if counts.sum() == 0:
+        return np.zeros(0, np.int64), np.zeros((0, 3))
+    owner = np.repeat(np.arange(len(centres)), counts)
+    near = np.concatenate([np.asarray(x, np.int64) for x in lists if x])
+    rel = np.asarray(cloud_points, dtype=np.float64)[near] - centres[owner]
+    return owner, np.einsum("pi,pij->pj", rel, rot[owner])
+
+
+def _spans_at(owner, local, depth_offset, count, half_gap) -> np.ndarray:
+    """Span across of the pairs within the pads' footprint, ``depth_offset`` (per grasp) along
+    the approach from where ``local`` is measured."""
+    inside = (
+        (np.abs(local[:, 0] - depth_offset[owner]) <= 0.5 * PAD_LENGTH)
+        & (np.abs(local[:, 1]) <= half_gap)
+        & (np.abs(local[:, 2]) <= PAD_RADIUS)
+    )
+    y, who = local[inside, 1], owner[inside]
+    hi, lo = np.full(count, -np.inf), np.full(count, np.inf)
+    np.maximum.at(hi, who, y)
+    np.minimum.at(lo, who, y)
+    return np.where(np.isfinite(hi), hi - lo, 0.0)
+
+
 def fitted_pad_depths(
     grasp_positions: np.ndarray,
     grasp_rotations: np.ndarray,
@@ -49,11 +79,14 @@ def fitted_pad_depths(
     half_gap: float,
     shallowest: float,
     deepest: float,
-) -> np.ndarray:
+    min_shift: float = 0.0,
+    with_spans: bool = False,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """(N,) pad depths: per grasp, the pads centred on the extent along the approach of the
     cloud points they can close on (within ``half_gap`` across, a pad radius along the hand
     axis, 0..GPD_HAND_DEPTH from the base), clipped to [shallowest, deepest]; ``shallowest``
-    where no point lies there.
+    where no point lies there or the pads would move less than ``min_shift``. With
+    ``with_spans``, also (N,) pad_spans at those depths, from the same pass over the cloud.
 
     Why: when GPD's push stopped on the fingertips (a finger met something below, or the
     object only reaches into the last centimetres of the region), the object lies near the
@@ -64,29 +97,29 @@ def fitted_pad_depths(
     """
     pos = np.asarray(grasp_positions, dtype=np.float64).reshape(-1, 3)
     rot = np.asarray(grasp_rotations, dtype=np.float64).reshape(-1, 3, 3)
-    depths = np.full(len(pos), float(shallowest))
-    if cloud_tree is None or len(pos) == 0:
-        return depths
+    n = len(pos)
+    depths = np.full(n, float(shallowest))
+    if cloud_tree is None or n == 0:
+        return (depths, np.zeros(n)) if with_spans else depths
     half = 0.5 * GPD_HAND_DEPTH
-    centres = pos + half * rot[:, :, 0]
     radius = float(np.sqrt(half**2 + half_gap**2 + PAD_RADIUS**2))
-    lists = cloud_tree.query_ball_point(centres, radius, return_sorted=False)
-    pts = np.asarray(cloud_points, dtype=np.float64)
-    # one small (K, 3) @ (3, 3) per grasp: faster than gathering a rotation per point pair
-    for g, near in enumerate(lists):
-        if not near:
-            continue
-        local = (pts[near] - pos[g]) @ rot[g]
-        x = local[
-            (local[:, 0] >= 0.0)
-            & (local[:, 0] <= GPD_HAND_DEPTH)
-            & (np.abs(local[:, 1]) <= half_gap)
-            & (np.abs(local[:, 2]) <= PAD_RADIUS),
-            0,
-        ]
-        if len(x):
-            depths[g] = min(max(0.5 * (x.min() + x.max()), shallowest), deepest)
-    return depths
+    owner, local = _pairs_near(pos + half * rot[:, :, 0], rot, cloud_points, cloud_tree, radius)
+    x = local[:, 0] + half  # from the hand base
+    band = (
+        (x >= 0.0)
+        & (x <= GPD_HAND_DEPTH)
+        & (np.abs(local[:, 1]) <= half_gap)
+        & (np.abs(local[:, 2]) <= PAD_RADIUS)
+    )
+    hi, lo = np.full(n, -np.inf), np.full(n, np.inf)
+    np.maximum.at(hi, owner[band], x[band])
+    np.minimum.at(lo, owner[band], x[band])
+    has = np.isfinite(hi)
+    depths[has] = np.clip(0.5 * (lo[has] + hi[has]), shallowest, deepest)
+    depths[depths < shallowest + min_shift] = shallowest
+    if not with_spans:
+        return depths
+    return depths, _spans_at(owner, local, depths - half, n, half_gap)
 
 
 def pad_spans(
@@ -108,26 +141,12 @@ def pad_spans(
     pos = np.asarray(grasp_positions, dtype=np.float64).reshape(-1, 3)
     rot = np.asarray(grasp_rotations, dtype=np.float64).reshape(-1, 3, 3)
     depth = np.asarray(pad_depths, dtype=np.float64).reshape(-1)
-    spans = np.zeros(len(pos))
     if cloud_tree is None or len(pos) == 0:
-        return spans
-    centres = pos + depth[:, None] * rot[:, :, 0]
+        return np.zeros(len(pos))
     radius = float(np.sqrt((0.5 * PAD_LENGTH) ** 2 + half_gap**2 + PAD_RADIUS**2))
-    lists = cloud_tree.query_ball_point(centres, radius, return_sorted=False)
-    pts = np.asarray(cloud_points, dtype=np.float64)
-    for g, near in enumerate(lists):
-        if not near:
-            continue
-        local = (pts[near] - centres[g]) @ rot[g]
-        y = local[
-            (np.abs(local[:, 0]) <= 0.5 * PAD_LENGTH)
-            & (np.abs(local[:, 1]) <= half_gap)
-            & (np.abs(local[:, 2]) <= PAD_RADIUS),
-            1,
-        ]
-        if len(y):
-            spans[g] = y.max() - y.min()
-    return spans
+    centres = pos + depth[:, None] * rot[:, :, 0]
+    owner, local = _pairs_near(centres, rot, cloud_points, cloud_tree, radius)
+    return _spans_at(owner, local, np.zeros(len(pos)), len(pos), half_gap)
 
 
 def tool_rotations(grasp_rotations: np.ndarray) -> np.ndarray:

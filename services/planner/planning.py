@@ -633,6 +633,7 @@ class Planner:
         t = time.perf_counter()
         extra = np.zeros(len(gi))
         fractions = [1.0]
+        first_spans = None  # pad spans at the first depth, when the pad fit measured them
         # 5 mm cell means: a ninth of the points of a 2-sensor capture; a cell's mean lies on a
         # flat face through it, so depths and spans move by less than the cell
         fit_cloud, fit_tree = cloud[:0], None
@@ -640,7 +641,8 @@ class Planner:
             fit_cloud = voxel_means(cloud, PAD_FIT_CELL)[0]
             fit_tree = cKDTree(fit_cloud)
         if params.fit_pads and fit_tree is not None:
-            fitted = gripper.fitted_pad_depths(
+            # a few millimetres deeper is not worth a second plan: those keep pad_depth
+            fitted, first_spans = gripper.fitted_pad_depths(
                 grasps.positions[gi],
                 grasps.rotations[gi],
                 fit_cloud,
@@ -648,11 +650,10 @@ class Planner:
                 0.5 * self.dims.open_gap,
                 params.pad_depth,
                 max(params.pad_depth, gripper.DEEPEST_PAD_DEPTH),
+                min_shift=PAD_FIT_MIN_SHIFT,
+                with_spans=True,
             )
-            # a few millimetres deeper is not worth a second plan: those keep pad_depth
-            extra = np.where(
-                fitted < params.pad_depth + PAD_FIT_MIN_SHIFT, 0.0, fitted - params.pad_depth
-            )
+            extra = fitted - params.pad_depth
             # fitted, then evenly up to params.pad_depth
             fractions = list(np.linspace(1.0, 0.0, max(params.pad_depth_steps, 2)))
         seconds["pad_fit"] = time.perf_counter() - t
@@ -678,13 +679,17 @@ class Planner:
             narrow = np.zeros(len(pending), dtype=bool)
             if span_tree is not None:
                 t = time.perf_counter()
-                spans = gripper.pad_spans(
-                    grasps.positions[gi[pending]],
-                    g_rot,
-                    d,
-                    fit_cloud,
-                    span_tree,
-                    0.5 * self.dims.open_gap,
+                spans = (
+                    first_spans
+                    if level == 0 and first_spans is not None
+                    else gripper.pad_spans(
+                        grasps.positions[gi[pending]],
+                        g_rot,
+                        d,
+                        fit_cloud,
+                        span_tree,
+                        0.5 * self.dims.open_gap,
+                    )
                 )
                 narrow = spans < params.min_width - params.pad_width_tolerance
                 seconds["pad_width"] = seconds.get("pad_width", 0.0) + time.perf_counter() - t
