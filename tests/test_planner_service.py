@@ -62,6 +62,9 @@ def test_same_plans_over_both_transports_and_in_process(server, scene):
     np.testing.assert_allclose(
         [p.utility for p in local.plans], [p.utility for p in a.plans], atol=1e-9
     )
+    np.testing.assert_allclose(
+        [p.pad_depth for p in local.plans], [p.pad_depth_m for p in a.plans], atol=1e-12
+    )
     assert a.pruned.collision == local.pruned["collision"]
     assert a.pruned.width == local.pruned["width"]
     utilities = [p.utility for p in a.plans]

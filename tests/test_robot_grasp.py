@@ -68,6 +68,8 @@ def test_fingers_landing_on_the_top_is_a_collision_before_closing(sim):
     assert not outcome.success
     assert outcome.cause == "collision_before_closing"
     assert outcome.collision_with == f"object 0 ({BRICK})"
+    link, phase = outcome.collision_detail.split(" during ")
+    assert phase == "approach" and link.startswith("r_gripper_"), outcome.collision_detail
     assert "close" not in outcome.sim_seconds  # the fingers never closed
 
 

@@ -183,6 +183,7 @@ class PlannerCore:
                         cspace_distance_rad=p.terms["cspace_distance"],
                     ),
                     gripper_pose=wire.pose(p.tool_position, tool_q[i]),
+                    pad_depth_m=p.pad_depth,
                 )
                 for i, p in enumerate(plans)
             ],

@@ -188,6 +188,7 @@ class RobotCore:
             seconds=out.wall_seconds,
             simulated_seconds=float(out.sim_seconds.get("total", 0.0)),
             collided_with=out.collision_with or "",
+            collision_detail=out.collision_detail or "",
         )
 
     def get_state(self, msg: robot_pb2.GetStateRequest, deadline: Deadline):

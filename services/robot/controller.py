@@ -61,6 +61,7 @@ class ExecutionOutcome:
     knocked_out_object_ids: list[int] = field(default_factory=list)
     released_in_bin: bool = False
     collision_with: str | None = None  # e.g. "object 3 (065-a_cups)", "tray"
+    collision_detail: str | None = None  # e.g. "r_gripper_l_finger_tip during approach"
     held_height: float | None = None  # grasped object's lowest point after the hold
     sim_seconds: dict[str, float] = field(default_factory=dict)  # per phase, simulated
     wall_seconds: float = 0.0
@@ -216,11 +217,14 @@ class CollisionMonitor:
 
     def __init__(self, client: int, robot: Baxter, targets: dict[int, str], force_n: float) -> None:
         self.client, self.robot, self.targets, self.force = client, robot, targets, force_n
+        self.link: str | None = None  # the robot link of the contact found
 
     def __call__(self) -> str | None:
         for c in pb.getContactPoints(bodyA=self.robot.body, physicsClientId=self.client):
             name = self.targets.get(c[2])
             if name is not None and c[9] > self.force:
+                info = pb.getJointInfo(self.robot.body, c[3], physicsClientId=self.client)
+                self.link = info[12].decode() if c[3] >= 0 else "base"
                 return name
         return None
 
@@ -256,10 +260,13 @@ def execute(
 
     robot.command_fingers(opening, c.gripper_force_n, c.gripper_speed)
     sim["to_pre_grasp"], hit = controller.transit(pre, transit_z, monitor=monitor)
+    phase = "to_pre_grasp"
     if hit is None:
         sim["approach"], hit = controller.move(grasp, c.approach_speed, monitor=monitor)
+        phase = "approach"
     if hit is not None:
         outcome.cause, outcome.collision_with = "collision_before_closing", hit
+        outcome.collision_detail = f"{monitor.link} during {phase}"
         sim["retreat"] = controller.move(pre)[0]
         sim["to_home"] = controller.transit(home, transit_z)[0]
         return _finish(client, outcome, objects, was_in_tray, layout, sim, t_wall, names)

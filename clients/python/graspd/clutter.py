@@ -324,6 +324,8 @@ class ClutterRunner:
             failure_cause=cause,
             robot_cause=robot_pb2.FailureCause.Name(out.failure_cause),
             collided_with=out.collided_with or None,
+            collision_detail=out.collision_detail or None,
+            pad_depth_m=best.pad_depth_m,
             object_id=out.object_id or None,
             object_name=out.object_name or None,
             grasp={

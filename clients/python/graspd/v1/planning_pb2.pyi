@@ -63,7 +63,7 @@ class UtilityTerms(_message.Message):
     def __init__(self, height_m: _Optional[float] = ..., width_m: _Optional[float] = ..., approach_angle_rad: _Optional[float] = ..., cspace_distance_rad: _Optional[float] = ...) -> None: ...
 
 class GraspPlan(_message.Message):
-    __slots__ = ("grasp_index", "grasp", "pre_grasp", "grasp_joints", "lift", "utility", "terms", "gripper_pose")
+    __slots__ = ("grasp_index", "grasp", "pre_grasp", "grasp_joints", "lift", "utility", "terms", "gripper_pose", "pad_depth_m")
     GRASP_INDEX_FIELD_NUMBER: _ClassVar[int]
     GRASP_FIELD_NUMBER: _ClassVar[int]
     PRE_GRASP_FIELD_NUMBER: _ClassVar[int]
@@ -72,6 +72,7 @@ class GraspPlan(_message.Message):
     UTILITY_FIELD_NUMBER: _ClassVar[int]
     TERMS_FIELD_NUMBER: _ClassVar[int]
     GRIPPER_POSE_FIELD_NUMBER: _ClassVar[int]
+    PAD_DEPTH_M_FIELD_NUMBER: _ClassVar[int]
     grasp_index: int
     grasp: _grasp_pb2.Grasp
     pre_grasp: _joints_pb2.JointState
@@ -80,7 +81,8 @@ class GraspPlan(_message.Message):
     utility: float
     terms: UtilityTerms
     gripper_pose: _geometry_pb2.Pose
-    def __init__(self, grasp_index: _Optional[int] = ..., grasp: _Optional[_Union[_grasp_pb2.Grasp, _Mapping]] = ..., pre_grasp: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., grasp_joints: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., lift: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., utility: _Optional[float] = ..., terms: _Optional[_Union[UtilityTerms, _Mapping]] = ..., gripper_pose: _Optional[_Union[_geometry_pb2.Pose, _Mapping]] = ...) -> None: ...
+    pad_depth_m: float
+    def __init__(self, grasp_index: _Optional[int] = ..., grasp: _Optional[_Union[_grasp_pb2.Grasp, _Mapping]] = ..., pre_grasp: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., grasp_joints: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., lift: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., utility: _Optional[float] = ..., terms: _Optional[_Union[UtilityTerms, _Mapping]] = ..., gripper_pose: _Optional[_Union[_geometry_pb2.Pose, _Mapping]] = ..., pad_depth_m: _Optional[float] = ...) -> None: ...
 
 class PruneCounts(_message.Message):
     __slots__ = ("width", "no_ik", "joint_limits", "collision")

@@ -94,7 +94,7 @@ class ExecutePlanRequest(_message.Message):
     def __init__(self, session_id: _Optional[str] = ..., plan: _Optional[_Union[_planning_pb2.GraspPlan, _Mapping]] = ...) -> None: ...
 
 class ExecutePlanResponse(_message.Message):
-    __slots__ = ("success", "failure_cause", "object_id", "object_name", "removed_object_ids", "seconds", "simulated_seconds", "collided_with")
+    __slots__ = ("success", "failure_cause", "object_id", "object_name", "removed_object_ids", "seconds", "simulated_seconds", "collided_with", "collision_detail")
     SUCCESS_FIELD_NUMBER: _ClassVar[int]
     FAILURE_CAUSE_FIELD_NUMBER: _ClassVar[int]
     OBJECT_ID_FIELD_NUMBER: _ClassVar[int]
@@ -103,6 +103,7 @@ class ExecutePlanResponse(_message.Message):
     SECONDS_FIELD_NUMBER: _ClassVar[int]
     SIMULATED_SECONDS_FIELD_NUMBER: _ClassVar[int]
     COLLIDED_WITH_FIELD_NUMBER: _ClassVar[int]
+    COLLISION_DETAIL_FIELD_NUMBER: _ClassVar[int]
     success: bool
     failure_cause: FailureCause
     object_id: int
@@ -111,7 +112,8 @@ class ExecutePlanResponse(_message.Message):
     seconds: float
     simulated_seconds: float
     collided_with: str
-    def __init__(self, success: _Optional[bool] = ..., failure_cause: _Optional[_Union[FailureCause, str]] = ..., object_id: _Optional[int] = ..., object_name: _Optional[str] = ..., removed_object_ids: _Optional[_Iterable[int]] = ..., seconds: _Optional[float] = ..., simulated_seconds: _Optional[float] = ..., collided_with: _Optional[str] = ...) -> None: ...
+    collision_detail: str
+    def __init__(self, success: _Optional[bool] = ..., failure_cause: _Optional[_Union[FailureCause, str]] = ..., object_id: _Optional[int] = ..., object_name: _Optional[str] = ..., removed_object_ids: _Optional[_Iterable[int]] = ..., seconds: _Optional[float] = ..., simulated_seconds: _Optional[float] = ..., collided_with: _Optional[str] = ..., collision_detail: _Optional[str] = ...) -> None: ...
 
 class GetStateRequest(_message.Message):
     __slots__ = ()
