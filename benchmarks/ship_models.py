@@ -54,15 +54,16 @@ def card(rows: list[dict], manifest: dict | None) -> str:
         "Figures: `graspd evaluate` of the shipped file (bfloat16 where the CPU has it, as the",
         "service runs it; float32 gives the same accuracy and RAHP, docs/results.md).",
         "",
-        "| file | channels | iterations | base lr | train examples | held-out views: accuracy | "
-        "RAHP@99 | held-out objects: accuracy | RAHP@99 | sha256 |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| file | channels | iterations | base lr | augmentation | train examples | "
+        "held-out views: accuracy | RAHP@99 | held-out objects: accuracy | RAHP@99 | sha256 |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         v, o = r["views"], r["objects"]
         lines.append(
             f"| {r['file']} | {r['rep']} | {r['iterations']} | {r['base_lr']:g} | "
-            f"{r['train_examples']} | {v['accuracy']:.3f} | {v['rahp_99']:.3f} | "
+            f"{'mirror' if r['mirror'] else 'none'} | {r['train_examples']} | "
+            f"{v['accuracy']:.3f} | {v['rahp_99']:.3f} | "
             f"{o['accuracy']:.3f} | {o['rahp_99']:.3f} | `{r['sha256']}` |"
         )
     lines += [
@@ -70,7 +71,9 @@ def card(rows: list[dict], manifest: dict | None) -> str:
         "Solver: SGD, batch 64, momentum 0.9, weight decay 0.0005, Caffe's inv policy",
         "(gamma 0.0001, power 0.75), base learning rate per row: the paper's 0.00025, or",
         "Caffe's LeNet default 0.01 where the row says so (it learns far faster in the",
-        "iterations we can afford here; docs/results.md, section 4). Reproduce: docs/results.md.",
+        'iterations we can afford here; docs/results.md, section 4). Augmentation "mirror":',
+        "each example reflected along the gripper's two symmetry axes at random",
+        "(`graspd train --mirror`, docs/results.md section 5). Reproduce: docs/results.md.",
         "",
     ]
     return "\n".join(lines)
@@ -102,6 +105,7 @@ def main(argv: list[str] | None = None) -> int:
                 "rep": rep,
                 "iterations": meta["iterations"],
                 "base_lr": meta["solver"]["base_lr"],
+                "mirror": bool(meta["solver"].get("mirror", False)),
                 "train_examples": meta["train_examples"],
                 "views": views,
                 "objects": objects,
