@@ -31,6 +31,10 @@ def tilted_rotation(approach: np.ndarray) -> np.ndarray:
 # The pre-grasp of the planner's best plan on scene seed 2 (first attempt, passive): the
 # joint-space arc from home to it dipped 16 cm, into the bin's wall (100 N, the arm stuck).
 SEED2_PRE = np.array([-0.372, -0.558, 0.381, 2.133, -1.497, -0.305, -0.04])
+# A pre-grasp planned on a passive scene (seed 2, 13 December) with the wrist near its
+# singularity (right_w1 -0.23): pybullet's solver drifted 5-14 mm off the leg up from it and no
+# path was found; the least-motion solver (Kinematics.refine) follows it.
+NEAR_SINGULAR_PRE = np.array([0.065, -0.762, 0.417, 2.221, 1.138, -0.229, -0.501])
 
 
 def top_down_pre_grasp(sim, xy):
@@ -44,12 +48,15 @@ def top_down_pre_grasp(sim, xy):
     return q_pre
 
 
-@pytest.mark.parametrize("case", ["seed2_plan", "top_down_centre", "top_down_corner"])
+@pytest.mark.parametrize(
+    "case", ["seed2_plan", "near_singular_wrist", "top_down_centre", "top_down_corner"]
+)
 def test_transit_to_a_pre_grasp_stays_above_it_and_ends_on_its_joints(sim, case):
     kin = sim.kinematics
     floor = sim.settings.layout.tray_floor_top_z
     q_pre = {
         "seed2_plan": lambda: SEED2_PRE,
+        "near_singular_wrist": lambda: NEAR_SINGULAR_PRE,
         "top_down_centre": lambda: top_down_pre_grasp(sim, (0.60, -0.35)),
         "top_down_corner": lambda: top_down_pre_grasp(sim, (0.70, -0.20)),
     }[case]()
@@ -71,3 +78,16 @@ def test_transit_to_a_pre_grasp_stays_above_it_and_ends_on_its_joints(sim, case)
         )
         over_bin = np.abs(arc[:, 1] - lay.bin_center_xy[1]) < lay.bin_size_xy[1] / 2
         assert (arc[over_bin, 2] < rim - 0.02).any()
+
+
+def test_refine_reaches_a_nearby_pose_with_little_joint_motion(sim):
+    kin = sim.kinematics
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q0 = NEAR_SINGULAR_PRE + rng.uniform(-0.2, 0.2, 7)
+        p, r = kin.forward(q0)
+        target = p + rng.uniform(-0.03, 0.03, 3)
+        q, err, ang = kin.refine(target, r, q0)
+        assert err < 2e-4 and ang < 2e-3
+        np.testing.assert_allclose(kin.forward(q)[0], target, atol=2e-4)
+        assert np.all(q >= sim.controller.robot.limits.lower - 1e-9)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as pb
+from scipy.spatial.transform import Rotation
 
 from services.common.transforms import quaternions_from_rotations, rotations_from_quaternions
 from services.robot.baxter_urdf import processed_urdf
@@ -204,6 +205,58 @@ class Kinematics:
         lower[self._arm_slots] = lim.lower
         upper[self._arm_slots] = lim.upper
         self._lower, self._upper = lower, upper
+
+    def refine(
+        self,
+        position: np.ndarray,
+        rotation: np.ndarray,
+        seed: np.ndarray,
+        link: str = GRIPPER_LINK,
+        iterations: int = 40,
+        damping: float = 0.02,
+    ) -> tuple[np.ndarray, float, float]:
+        """Damped least squares on pybullet's Jacobian from ``seed`` to the pose: the arm moves
+        the least it can, so it stays on the seed's branch. Returns (q, position error m,
+        angle rad). Why beside ``inverse``: pybullet's solver, with limits and its pull toward
+        the rest pose, left 9-14 mm after a 6 cm move from some pre-grasps even in 6 passes."""
+        target_r = np.asarray(rotation, dtype=np.float64)
+        target_p = np.asarray(position, dtype=np.float64)
+        lower, upper = self.robot.limits.lower, self.robot.limits.upper
+        q = np.clip(np.asarray(seed, dtype=np.float64), lower, upper)
+        link_i = self.robot.link_index[link]
+        zeros = [0.0] * self._dof
+        err_p = ang = np.inf
+        for _ in range(iterations):
+            p, r = self.forward(q, link)
+            e_p = target_p - p
+            e_r = Rotation.from_matrix(target_r @ r.T).as_rotvec()
+            err_p, ang = float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r))
+            if err_p < 1e-4 and ang < 1e-3:
+                break
+            full = [
+                s[0]
+                for s in pb.getJointStates(
+                    self.robot.body, self.robot.movable, physicsClientId=self.client
+                )
+            ]
+            jt, jr = pb.calculateJacobian(
+                self.robot.body,
+                link_i,
+                [0.0, 0.0, 0.0],
+                full,
+                zeros,
+                zeros,
+                physicsClientId=self.client,
+            )
+            jac = np.vstack([np.array(jt)[:, self._arm_slots], np.array(jr)[:, self._arm_slots]])
+            e = np.concatenate([e_p, e_r])
+            dq = jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(6), e)
+            q = np.clip(q + dq, lower, upper)
+        else:
+            p, r = self.forward(q, link)
+            err_p = float(np.linalg.norm(target_p - p))
+            ang = float(np.linalg.norm(Rotation.from_matrix(target_r @ r.T).as_rotvec()))
+        return q, err_p, ang
 
     def close(self) -> None:
         if self.client >= 0:

@@ -36,6 +36,11 @@ from scipy.spatial.transform import Rotation, Slerp
 from services.robot.baxter import Kinematics
 
 _PASSES = 1  # seeded with the previous waypoint (errors checked; 2 passes cost 4x)
+# Waypoints are solved by Kinematics.refine from the previous one (damped least squares: the
+# least joint motion, no pull toward a rest pose), pybullet's solver only where that stalls:
+# with pybullet's alone, whose 1-pass answers are up to 5 mm off and drift, 6 of the best 26
+# plans of five passive scenes had no path, and the plain joint-space move the caller then
+# falls back on hit the tray or the pile in 2 of those 6.
 
 
 def _solve_line(
@@ -60,12 +65,39 @@ def _solve_line(
     for s in np.linspace(0.0, 1.0, n + 1)[1:]:
         p = p0 + s * (p_goal - p0)
         r = slerp([s]).as_matrix()[0]
-        q_next, err, ang = kin.inverse(p, r, q, passes=_PASSES)
-        if err > max_error or ang > 0.05 or np.max(np.abs(q_next - q)) > max_joint_step:
-            return None
+        p_prev = kin.forward(q)[0]
+        # least motion from the last waypoint first; pybullet's solver where that stalls
+        q_next, err, ang = kin.refine(p, r, q)
+        if not _fits(kin, q, q_next, err, ang, p_prev, p, max_error, max_joint_step):
+            q_next, err, ang = kin.inverse(p, r, q, passes=_PASSES)
+            if not _fits(kin, q, q_next, err, ang, p_prev, p, max_error, max_joint_step):
+                return None
         out.append(q_next)
         q = q_next
     return out
+
+
+def _fits(kin, q, q_next, err, ang, p_prev, p, max_error, max_joint_step) -> bool:
+    """Whether a solved waypoint is on the line and reached from ``q`` without a jump."""
+    if err > max_error or ang > 0.05:
+        return False
+    # A large joint step is a branch change, unless the hand keeps to the line on the way:
+    # near the wrist singularity (w1 near 0) w0 and w2 turn against each other and the hand
+    # does not move.
+    return np.max(np.abs(q_next - q)) <= max_joint_step or (
+        _segment_deviation(kin, q, q_next, p_prev, p) <= max_error
+    )
+
+
+def _segment_deviation(
+    kin: Kinematics, q0: np.ndarray, q1: np.ndarray, p0: np.ndarray, p1: np.ndarray
+) -> float:
+    """Farthest the gripper link strays from the segment p0 -> p1 on the joint-space line
+    q0 -> q1, at its quarter points (m)."""
+    return max(
+        float(np.linalg.norm(kin.forward(q0 + s * (q1 - q0))[0] - (p0 + s * (p1 - p0))))
+        for s in (0.25, 0.5, 0.75)
+    )
 
 
 def _joint_move_deviation(kin: Kinematics, q0: np.ndarray, q1: np.ndarray, p: np.ndarray):
