@@ -8,8 +8,9 @@ In process, no services: the robot simulation pours a scene (ten objects drawn b
 runner asks for them (graspd.clutter.ClutterConfig: its hand, apertures, min_score and
 max_grasps), and every variant plans the same grasps on the same cloud. With --execute K the
 best K plans of each variant are executed, each on the scene poured again from its seed.
-Variants (PlannerParams): default; paper_cubes_with_floor (the tray's own points kept as
-obstacles); fixed_pads (pads at the closing region's middle); 1cm_cubes.
+Variants (PlannerParams): default; floor_points_kept (the tray's own points kept as
+obstacles); fixed_pads (pads at the closing region's middle); paper_2cm_cubes (the paper's
+obstacle cubes instead of the default 1 cm).
 """
 
 from __future__ import annotations
@@ -32,9 +33,9 @@ from services.robot.sim import GraspPlan, RobotSim
 
 VARIANTS = {
     "default": PlannerParams(),
-    "paper_cubes_with_floor": PlannerParams(scene=SceneParams(surface_points_band=0.0)),
+    "floor_points_kept": PlannerParams(scene=SceneParams(surface_points_band=0.0)),
     "fixed_pads": PlannerParams(fit_pads=False),
-    "1cm_cubes": PlannerParams(voxel_size=0.01),
+    "paper_2cm_cubes": PlannerParams(voxel_size=0.02),
 }
 
 

@@ -151,8 +151,13 @@ class PlannerParams:
     # Paper: "prune grasps that are very close to the joint limits". 0.05 rad (2.9 degrees)
     # on every joint of the grasp configuration.
     joint_limit_margin: float = 0.05
-    # The paper's obstacle model: 2 cm cubes on a 2 cm voxelized cloud.
-    voxel_size: float = 0.02
+    # The obstacle model: cubes of this size on the cloud voxelized at it. The paper's are 2 cm;
+    # 2 cm cubes centred on 2 cm cells reach up to 2 cm past the surface they stand for and
+    # pruned most grasps next to a neighbour. Measured with benchmarks.planner_variants on
+    # drawn passive scenes, the best plans executed: seeds 0-3 (2 each), 26 plans and 5 of 8
+    # held with 2 cm, 63 and 7 of 8 with 1 cm; seeds 10-15 (3 each), 22 and 9 of 13 against 65
+    # and 15 of 18. One scene of the six had no plan with 2 cm and 7 with 1 cm.
+    voxel_size: float = 0.01
     # Added to every robot sphere against the cloud, the scene boxes and the body.
     collision_margin: float = 0.0
     # Wide finger slot: both finger origins 11.75 mm further out, which gives the 30.0-71.7 mm
