@@ -114,6 +114,22 @@ class PlanResult:
 
 
 @dataclass(frozen=True)
+class _Call:
+    """What every depth level of one plan() call shares."""
+
+    ik: ArmIk
+    q_ref: np.ndarray
+    obstacles: VoxelObstacles
+    region_lo: np.ndarray
+    region_hi: np.ndarray
+    scene_lo: np.ndarray
+    scene_hi: np.ndarray
+    scene_grid: StaticObstacles
+    params: PlannerParams
+    seconds: dict[str, float]  # stage timings, summed over the levels
+
+
+@dataclass(frozen=True)
 class _Entries:
     """Steps 2-4 for a batch of entries (grasp at one pad depth): per entry, then per row
     (an IK solution that passed the joint-limit margin, sorted by entry then distance)."""
@@ -462,27 +478,12 @@ class Planner:
             chunk = params.max_follow_solutions
         return configs, ik_ok, clear
 
-    def _plan_entries(
-        self,
-        ik,
-        rot,
-        pos,
-        depth,
-        narrow,
-        shift,
-        bases,
-        q_ref,
-        obstacles,
-        region_lo,
-        region_hi,
-        scene_lo,
-        scene_hi,
-        scene_grid,
-        params,
-        seconds,
-    ) -> _Entries:
+    def _plan_entries(self, c: _Call, rot, pos, depth, narrow, shift, bases) -> _Entries:
         """Steps 2-4 for a batch of entries (tool poses): IK, joint-limit margin, collisions.
         Entries flagged ``narrow`` are solved (for has_ik) but planned no further."""
+        ik, q_ref, obstacles, params, seconds = c.ik, c.q_ref, c.obstacles, c.params, c.seconds
+        region_lo, region_hi, scene_lo, scene_hi = c.region_lo, c.region_hi, c.scene_lo, c.scene_hi
+        scene_grid = c.scene_grid
         n = len(rot)
         # 2. IK, with the w2 half-turn twins
         t = time.perf_counter()
@@ -664,6 +665,18 @@ class Planner:
         )
         # what the pads will touch must be at least min_width across (gripper.pad_spans)
         span_tree = fit_tree if params.check_pad_width else None
+        call = _Call(
+            ik,
+            q_ref,
+            obstacles,
+            region_lo,
+            region_hi,
+            scene_lo,
+            scene_hi,
+            scene_grid,
+            params,
+            seconds,
+        )
         levels: list[tuple[np.ndarray, _Entries]] = []
         pending = np.arange(len(gi))
         for level, f in enumerate(fractions):
@@ -697,22 +710,13 @@ class Planner:
                 (
                     pending,
                     self._plan_entries(
-                        ik,
+                        call,
                         gripper.tool_rotations(g_rot),
                         gripper.tool_positions(lvl_bases, g_rot, params.pad_depth),
                         d,
                         narrow,
                         lvl_shift,
                         lvl_bases,
-                        q_ref,
-                        obstacles,
-                        region_lo,
-                        region_hi,
-                        scene_lo,
-                        scene_hi,
-                        scene_grid,
-                        params,
-                        seconds,
                     ),
                 )
             )
