@@ -144,7 +144,7 @@ class PlannerParams:
     # (grasp at one pad depth) whose pads would span less of the cloud than min_width -
     # pad_width_tolerance would close on nothing or on a sliver, and is pruned ("width"). The
     # tolerance because a cloud's span falls short of the surface's by up to its point spacing.
-    # Measured on lone clamps: the pads spanned 1.9-2.4 cm where GPD measured 5.4-6.5 cm, and
+    # Measured on lone clamps: the pads spanned 1.9-2.4 cm where GPD measured 5.5-6.5 cm, and
     # closed on nothing or slipped; every banana grasp that held spanned 3.3 cm or more.
     check_pad_width: bool = True
     pad_width_tolerance: float = 0.004
