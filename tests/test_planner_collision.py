@@ -177,15 +177,7 @@ def test_solutions_tested_rank_by_rank_give_the_plans_of_testing_them_all(planne
     rot = gripper.tool_rotations(grasps.rotations)
     pos = gripper.tool_positions(grasps.positions, grasps.rotations, params.pad_depth)
     ik = planner.ik(params.ik)
-    sol = ik.solve(rot, pos)
-    q, owner, branch = sol.q, sol.pose_index, sol.branch.astype(np.int64)
-    flipped = q.copy()
-    flipped[:, 6] -= np.pi * np.sign(flipped[:, 6] + 1e-12)
-    twin = planner.arm.within_limits(flipped)
-    q = np.concatenate([q, flipped[twin]])
-    owner = np.concatenate([owner, owner[twin]])
-    branch = np.concatenate([branch, branch[twin]])
-    flip = np.r_[np.zeros(len(sol), bool), np.ones(int(twin.sum()), bool)]
+    q, owner, branch, flip = planner.solutions_with_twins(ik, rot, pos)
     order = np.lexsort((np.linalg.norm(q - Q_NOW, axis=1), owner))
     q, owner, branch, flip = q[order], owner[order], branch[order], flip[order]
     first = np.searchsorted(owner, owner)

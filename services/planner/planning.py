@@ -478,15 +478,12 @@ class Planner:
             chunk = params.max_follow_solutions
         return configs, ik_ok, clear
 
-    def _plan_entries(self, c: _Call, rot, pos, depth, narrow, shift, bases) -> _Entries:
-        """Steps 2-4 for a batch of entries (tool poses): IK, joint-limit margin, collisions.
-        Entries flagged ``narrow`` are solved (for has_ik) but planned no further."""
-        ik, q_ref, obstacles, params, seconds = c.ik, c.q_ref, c.obstacles, c.params, c.seconds
-        region_lo, region_hi, scene_lo, scene_hi = c.region_lo, c.region_hi, c.scene_lo, c.scene_hi
-        scene_grid = c.scene_grid
-        n = len(rot)
-        # 2. IK, with the w2 half-turn twins
-        t = time.perf_counter()
+    def solutions_with_twins(
+        self, ik: ArmIk, rot: np.ndarray, pos: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every IK solution of the tool poses plus its twin with right_w2 turned by pi (the
+        gripper's half-turn symmetry) where that is within limits: (q (R, 7), owner (R,) pose
+        index, branch (R,), flip (R,) True for a twin), the twins after all the solutions."""
         sol = ik.solve(rot, pos)
         q, owner, branch = sol.q, sol.pose_index, sol.branch.astype(np.int64)
         flipped = q.copy()
@@ -496,6 +493,18 @@ class Planner:
         owner = np.concatenate([owner, owner[twin]])
         branch = np.concatenate([branch, branch[twin]])
         flip = np.concatenate([np.zeros(len(sol), bool), np.ones(int(twin.sum()), bool)])
+        return q, owner, branch, flip
+
+    def _plan_entries(self, c: _Call, rot, pos, depth, narrow, shift, bases) -> _Entries:
+        """Steps 2-4 for a batch of entries (tool poses): IK, joint-limit margin, collisions.
+        Entries flagged ``narrow`` are solved (for has_ik) but planned no further."""
+        ik, q_ref, obstacles, params, seconds = c.ik, c.q_ref, c.obstacles, c.params, c.seconds
+        region_lo, region_hi, scene_lo, scene_hi = c.region_lo, c.region_hi, c.scene_lo, c.scene_hi
+        scene_grid = c.scene_grid
+        n = len(rot)
+        # 2. IK, with the w2 half-turn twins
+        t = time.perf_counter()
+        q, owner, branch, flip = self.solutions_with_twins(ik, rot, pos)
         has_ik = np.bincount(owner, minlength=n) > 0
         seconds["ik"] = seconds.get("ik", 0.0) + time.perf_counter() - t
         keep = ~narrow[owner]  # too narrow where the pads will be: pruned for width
