@@ -19,13 +19,17 @@ Judging, all from the physics state, never by moving objects:
   object it is about to grasp, do not stop the arm; physics decides what they cause;
 - ``no_contact``: after closing, no object touches either finger pad;
 - ``slipped_or_dropped``: something touched the pads, but after the lift and the 1 s hold no
-  object is touching both pads with its lowest point ``success_height`` above the tray floor;
-- ``object_knocked_out``: an object that was in the tray before the attempt left it (the
-  grasped object excepted). This outranks ``no_contact`` and ``slipped_or_dropped``;
-  on a successful grasp the knocked-out objects are listed but the grasp still counts.
+  object touches both pads, or the object they held did not land in the bin;
+- ``object_knocked_out``: an object other than the grasped one that was in the tray before
+  the attempt left it. This outranks ``no_contact`` and ``slipped_or_dropped``; on a
+  successful grasp the knocked-out objects are listed but the grasp still counts.
 
-A held object is carried to the home pose over the bin by the arm and released there; once it
-rests inside the bin its body is taken out of the world, so later steps do not pay for it.
+Success is the paper's: the object was removed, i.e. carried to the home pose over the bin and
+released inside it. Whatever both pads hold after the hold is carried, at any height (a long
+object gripped off its centre may pivot and rest a tip on the tray while still held); a held
+object that falls out on the way is a drop. Once it rests inside the bin its body is taken out
+of the world, so later steps do not pay for it. ``held_height`` (lowest point above the tray
+floor after the hold) is reported with every held object.
 """
 
 from __future__ import annotations
@@ -281,18 +285,23 @@ def execute(
     }
     floor = layout.tray_floor_top_z
     heights = {oid: lowest_point_z(client, objects[oid]) - floor for oid in held}
-    lifted = [oid for oid in held if heights[oid] >= c.success_height]
-    if lifted:
-        oid = max(lifted, key=lambda i: heights[i])
-        outcome.success, outcome.grasped_object_id = True, oid
+    if held:
+        # Everything the pads still hold is carried, whatever its height: a long object
+        # gripped off its centre pivots between the pads and may rest a tip on the tray while
+        # still held, and the real protocol judges it by whether it reaches the box.
+        oid = max(held, key=lambda i: heights[i])
+        outcome.grasped_object_id = oid
         outcome.held_height = heights[oid]
         sim["to_bin"] = controller.transit(home, transit_z)[0]
         sim["release"] = controller.fingers(1.0, c.release_s)
         obj = objects[oid]
         outcome.released_in_bin = _in_bin(body_pose(client, obj.body)[0], layout)
         if outcome.released_in_bin:
+            outcome.success = True
             pb.removeBody(obj.body, physicsClientId=client)
             obj.removed = True
+        else:
+            outcome.cause = "slipped_or_dropped"
     else:
         both = [oid for oid, pads in touched.items() if len(pads) == 2]
         if both:
@@ -309,7 +318,7 @@ def _finish(client, outcome, objects, was_in_tray, layout, sim, t_wall, names):
         for o in objects
         if o.object_id in was_in_tray
         and not o.removed
-        and o.object_id != (outcome.grasped_object_id if outcome.success else None)
+        and o.object_id != outcome.grasped_object_id
         and not in_tray(body_pose(client, o.body)[0], layout)
     ]
     outcome.knocked_out_object_ids = knocked

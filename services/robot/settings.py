@@ -123,7 +123,6 @@ class ControlSettings:
     gripper_close_s: float = 1.0
     gripper_open_s: float = 0.4
     hold_s: float = 1.0
-    success_height: float = 0.10  # object's lowest point above the tray floor, after the hold
     # A contact force above this between the robot and an object, the tray, the table or the
     # bin before the fingers close counts as a collision. 16 N is the real Baxter's "squish"
     # threshold (Rethink SDK wiki, Collision Avoidance and Detection: the arm stops when it
