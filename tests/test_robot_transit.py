@@ -91,3 +91,35 @@ def test_refine_reaches_a_nearby_pose_with_little_joint_motion(sim):
         assert err < 2e-4 and ang < 2e-3
         np.testing.assert_allclose(kin.forward(q)[0], target, atol=2e-4)
         assert np.all(q >= sim.controller.robot.limits.lower - 1e-9)
+
+
+# The pre-grasp of the best plan on active scene 1006 (13 December): the hand tilted back
+# toward the robot (approach +x, 45 degrees); on the way up its elbow (right_e1) meets its
+# 2.62 rad limit below the 0.23 m transit height, and the joint-space fallback hit the bin.
+ELBOW_LIMITED_PRE = np.array([-0.196, -0.294, 0.311, 2.492, -0.283, -1.194, -1.112])
+
+
+def test_a_lower_across_leg_is_tried_before_the_joint_space_fallback(sim):
+    floor = sim.settings.layout.tray_floor_top_z
+    control = sim.settings.control
+    transit_z = floor + control.transit_height
+    assert transit_path(sim.kinematics, sim.home, ELBOW_LIMITED_PRE, transit_z) is None
+    sim.reset_scene(1006)
+    ctl = sim.controller
+    before = ctl.transit_fallbacks
+    ctl.transit(ELBOW_LIMITED_PRE, transit_z)
+    assert ctl.transit_fallbacks == before  # a crane path was found, lower down
+    assert np.allclose(sim.world.robot.arm_positions(), ELBOW_LIMITED_PRE, atol=0.01)
+    # the path it took: its across leg over the bin's rim with room to spare
+    lay = sim.settings.layout
+    rim = lay.table_top_z + lay.bin_wall_height
+    path = next(
+        p
+        for lower in control.transit_lower_by
+        if (p := transit_path(sim.kinematics, sim.home, ELBOW_LIMITED_PRE, transit_z - lower))
+        is not None
+    )
+    heights = [sim.kinematics.forward(q)[0][2] for q in path]
+    pre_z = sim.kinematics.forward(ELBOW_LIMITED_PRE)[0][2]
+    assert min(heights) >= pre_z - 0.002
+    assert transit_z - max(control.transit_lower_by) - rim >= 0.05

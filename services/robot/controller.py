@@ -190,9 +190,15 @@ class ArmController:
         return elapsed + t, hit
 
     def transit(self, q_goal: np.ndarray, transit_z: float, monitor=None):
-        """Move to ``q_goal`` up, across at ``transit_z`` and down (transit.py), or by a plain
-        joint-space move when no such path solves. Returns (simulated s, monitor's finding)."""
-        path = transit_path(self.kin, self.robot.arm_positions(), q_goal, transit_z)
+        """Move to ``q_goal`` up, across at ``transit_z`` (else at the lower heights of
+        ``transit_lower_by``) and down (transit.py), or by a plain joint-space move when no
+        such path solves. Returns (simulated s, monitor's finding)."""
+        q_now = self.robot.arm_positions()
+        path = None
+        for lower in (0.0, *self.control.transit_lower_by):
+            path = transit_path(self.kin, q_now, q_goal, transit_z - lower)
+            if path is not None:
+                break
         self.transit_fallbacks += path is None
         if path is None:
             return self.move(q_goal, monitor=monitor)

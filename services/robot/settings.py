@@ -136,6 +136,11 @@ class ControlSettings:
     # with the object: the across leg this high above the tray floor, home's own height (12 cm
     # above the bin's rim, 18 cm above the tray's), at most this fast at the gripper.
     transit_height: float = 0.23
+    # Lower across legs tried, in turn, before the plain joint-space fallback: a hand tilted
+    # back toward the robot (approach +x) meets the elbow's limit (e1 2.62 rad) on its way up
+    # to 0.23 m and reaches only 0.17-0.21 m (two active-scene pre-grasps whose joint-space
+    # fallback hit the bin's wall); at 0.17 m the fingertips still pass 6 cm over the rim.
+    transit_lower_by: tuple[float, ...] = (0.02, 0.04, 0.06)
     transit_speed: float = 0.5
 
 
