@@ -170,3 +170,25 @@ def test_mirrored_images_equal_the_images_of_the_mirrored_hand(box_candidates, r
     assert (diff > 1).mean() < 0.002
     twice = mirror_images(torch.from_numpy(m), rep, axis).numpy()
     assert np.abs(twice.astype(np.int16) - a.astype(np.int16)).max() <= 1
+
+
+def test_mirror_average_is_the_mean_over_the_four_mirror_images(box_candidates):
+    """GraspClassifier.score(mirror_average=True): the mean of the shipped net's scores of an
+    image and its three reflections, so a mirrored image scores (almost) the same."""
+    import torch
+
+    from services.detection.classifier import GraspClassifier
+    from services.detection.training.mirror import mirror_images
+
+    clf = GraspClassifier.load(None, "15", precision="float32")
+    images = box_candidates.images(ImageParams("15"))[:64]
+    t = torch.from_numpy(images)
+    b = mirror_images(t, "15", 1)
+    views = [t, b, mirror_images(t, "15", 2), mirror_images(b, "15", 2)]
+    expected = np.mean([clf.score(v.numpy()) for v in views], axis=0)
+    averaged = clf.score(images, mirror_average=True)
+    assert np.allclose(averaged, expected, atol=1e-6)
+    assert not np.allclose(averaged, clf.score(images), atol=1e-3)
+    # the same four views, up to one unit of height rounding
+    again = clf.score(views[3].numpy(), mirror_average=True)
+    assert np.abs(again - averaged).max() < 0.02

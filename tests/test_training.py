@@ -130,3 +130,7 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     assert doc["examples"] == len(test.labels)
     assert 0.0 <= doc["accuracy"] <= 1.0 and 0.0 <= doc["rahp_99"] <= 1.0
     assert doc["pr_points"] and {"precision", "recall", "threshold"} <= set(doc["pr_points"][0])
+    args = ["evaluate", "--weights", str(weights), "--data", str(out), "--mirror-average"]
+    assert main([*args, "--json"]) == 0
+    mirrored = json.loads(capsys.readouterr().out)
+    assert mirrored["mirror_average"] and mirrored["examples"] == doc["examples"]

@@ -115,8 +115,16 @@ class GraspClassifier:
         return cls(net, doc["representation"], meta, precision=precision)
 
     @torch.inference_mode()
-    def score(self, images: np.ndarray, deadline: Deadline = NO_DEADLINE) -> np.ndarray:
-        """Probability of a grasp for each (N, C, size, size) uint8 image."""
+    def score(
+        self, images: np.ndarray, deadline: Deadline = NO_DEADLINE, mirror_average: bool = False
+    ) -> np.ndarray:
+        """Probability of a grasp for each (N, C, size, size) uint8 image.
+
+        ``mirror_average``: the mean of the probabilities of the image and of its reflections
+        along the binormal, the hand axis and both (training/mirror.py: the same grasp in a
+        mirrored world, so the same label), at 4x the cost. Shipped 15-channel net, held-out
+        views: accuracy 85.7% -> 86.6%, recall at 99% precision 18.5% -> 28.1%
+        (docs/results.md)."""
         if images.ndim != 4 or images.shape[1] != self.net.channels:
             raise InvalidArgumentError(
                 "images",
@@ -128,7 +136,20 @@ class GraspClassifier:
         for lo in range(0, len(images), self.batch_size):
             deadline.check("classification")
             batch = torch.from_numpy(np.ascontiguousarray(images[lo : lo + self.batch_size]))
-            x = batch.to(PRECISIONS[self.precision]).div_(255.0)
-            logits = self.net(x.contiguous(memory_format=torch.channels_last)).float()
-            out[lo : lo + len(batch)] = torch.softmax(logits, dim=1)[:, 1].numpy()
+            views = [batch]
+            if mirror_average:
+                from services.detection.training.mirror import mirror_images
+
+                binormal = mirror_images(batch, self.representation, 1)
+                views += [
+                    binormal,
+                    mirror_images(batch, self.representation, 2),
+                    mirror_images(binormal, self.representation, 2),
+                ]
+            p = np.zeros(len(batch))
+            for view in views:
+                x = view.to(PRECISIONS[self.precision]).div_(255.0)
+                logits = self.net(x.contiguous(memory_format=torch.channels_last)).float()
+                p += torch.softmax(logits, dim=1)[:, 1].numpy()
+            out[lo : lo + len(batch)] = p / len(views)
         return out

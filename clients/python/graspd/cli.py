@@ -405,7 +405,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from services.detection.training.evaluate import evaluate
 
     split = None if args.split == "all" else args.split
-    result = evaluate(args.weights, args.data, split, args.channels, precision=args.precision)
+    result = evaluate(
+        args.weights,
+        args.data,
+        split,
+        args.channels,
+        precision=args.precision,
+        mirror_average=args.mirror_average,
+    )
     if args.json:
         print(json.dumps(result))
     else:
@@ -561,6 +568,11 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("auto", "float32", "bfloat16"),
         default="auto",
         help="the dtype the network runs in (auto: bfloat16 where the CPU has it natively)",
+    )
+    ev.add_argument(
+        "--mirror-average",
+        action="store_true",
+        help="score each example as the mean over it and its three mirror images (4x cost)",
     )
     ev.add_argument("--json", action="store_true")
     ev.set_defaults(fn=cmd_evaluate)

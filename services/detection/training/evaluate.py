@@ -19,10 +19,11 @@ def evaluate(
     objects: set[str] | None = None,
     precision: str = "auto",
     expected_sha256: str | None = None,
+    mirror_average: bool = False,
 ) -> dict:
     clf = GraspClassifier.load(weights, representation, precision, expected_sha256)
     data = load_split(data_dir, split, clf.representation, objects)
-    scores = clf.score(data.images)
+    scores = clf.score(data.images, mirror_average=mirror_average)
     result = summary(scores, data.labels)
     per_category = {}
     for cat in sorted(set(data.categories)):
@@ -35,6 +36,7 @@ def evaluate(
         "split": split,
         "representation": clf.representation,
         "precision": clf.precision,
+        "mirror_average": mirror_average,
         **result,
         "by_category": per_category,
         "objects": len(np.unique(data.objects)),
