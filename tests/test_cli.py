@@ -5,8 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import open3d as o3d
+import pytest
 
 from graspd.cli import main
+from services.common.errors import InvalidArgumentError
 
 
 def _write_ply(path: Path, points: np.ndarray) -> None:
@@ -59,3 +61,14 @@ def test_bad_number_of_samples(tmp_path, capsys):
     _write_ply(scan, np.random.default_rng(0).random((50, 3)))
     assert main(["candidates", str(scan), "--num-samples", "0"]) == 2
     assert "num_samples: must be a positive integer" in capsys.readouterr().err
+
+
+def test_clutter_config_samples_more_after_attempts_without_a_plan():
+    from graspd.clutter import ClutterConfig
+
+    c = ClutterConfig(num_samples=500)
+    assert [c.samples_after(k) for k in range(3)] == [500, 1000, 2000]
+    assert ClutterConfig(retry_sample_factor=1).samples_after(2) == 500
+    assert ClutterConfig(num_samples=5000).samples_after(3) == 20_000  # the service's limit
+    with pytest.raises(InvalidArgumentError, match="retry_sample_factor"):
+        ClutterConfig(retry_sample_factor=0)

@@ -78,6 +78,11 @@ def test_one_short_round_end_to_end(services, tmp_path):
         assert set(a["seconds"]) >= {"robot_capture", "detection", "planner"}
         if a["outcome"] != "no_feasible_plan":
             assert a["grasp"]["width_m"] > 0 and a["utility"] is not None
+    # after each attempt with no feasible plan the next samples twice as many candidates
+    in_a_row = 0
+    for a in attempts:
+        assert a["num_samples"] == 150 * 2**in_a_row
+        in_a_row = in_a_row + 1 if a["outcome"] == "no_feasible_plan" else 0
     executed = [a for a in attempts if a["outcome"] != "no_feasible_plan"]
     assert summary["attempts"] == len(executed)
     assert summary["objects"] == 10

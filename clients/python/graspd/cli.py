@@ -230,6 +230,7 @@ def _clutter_config(args: argparse.Namespace, **addresses: str):
         seed=args.seed,
         out=Path(args.out),
         num_samples=args.num_samples,
+        retry_sample_factor=args.retry_sample_factor,
         max_attempts=args.max_attempts,
         **addresses,
     )
@@ -454,6 +455,12 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=0)
     demo.add_argument("--num-samples", type=int, default=500)
     demo.add_argument("--max-attempts", type=int, default=30, help="bound on attempts per round")
+    demo.add_argument(
+        "--retry-sample-factor",
+        type=int,
+        default=2,
+        help="after an attempt with no feasible plan, sample this many times more (1: never)",
+    )
     demo.add_argument("--out", default="runs/demo", help="results, summary, PNGs and logs")
     demo.set_defaults(fn=cmd_demo)
 
@@ -474,6 +481,12 @@ def build_parser() -> argparse.ArgumentParser:
     clutter.add_argument("--out", required=True, help="results.jsonl, summary.json/png (resumes)")
     clutter.add_argument("--num-samples", type=int, default=500)
     clutter.add_argument("--max-attempts", type=int, default=30, help="bound on attempts per round")
+    clutter.add_argument(
+        "--retry-sample-factor",
+        type=int,
+        default=2,
+        help="after an attempt with no feasible plan, sample this many times more (1: never)",
+    )
     clutter.add_argument("--detection", default="127.0.0.1:50051")
     clutter.add_argument("--planner", default="127.0.0.1:50052")
     clutter.add_argument("--robot", default="127.0.0.1:50053")

@@ -33,6 +33,7 @@ from pathlib import Path
 
 from graspd.client import DetectionClient, PlannerClient, RobotClient
 from graspd.v1 import detection_pb2, planning_pb2, robot_pb2
+from services.common.errors import InvalidArgumentError
 from services.common.files import write_atomic
 
 log = logging.getLogger("graspd.clutter")
@@ -81,13 +82,29 @@ class ClutterConfig:
     max_aperture_m: float = 0.07
     max_attempts: int = 30
     no_grasp_limit: int = 3
+    # After an attempt with no feasible plan, the next samples this many times more candidates
+    # (500, 1,000, 2,000): the scene has not changed, so a rerun with the same count mostly
+    # finds the same nothing. Measured on 12 sparse end-of-round scenes (passive, 2 seeds of
+    # detection each): the 2 with no plan at 500 and at 1,000 samples had 1-2 at 2,000.
+    retry_sample_factor: int = 2
     same_failure_limit: int = 3
     timeout_s: float = 120.0
     retry_for_s: float = 180.0  # how long a service may be unavailable before the run fails
     round_retries: int = 3
 
+    def __post_init__(self) -> None:
+        if self.retry_sample_factor < 1:
+            raise InvalidArgumentError(
+                "retry_sample_factor", f"must be at least 1, got {self.retry_sample_factor}"
+            )
+
     def round_seed(self, index: int) -> int:
         return self.seed * 1000 + index
+
+    def samples_after(self, no_plan_attempts: int) -> int:
+        """Candidates to sample after this many attempts in a row found no feasible plan
+        (within the detection service's 20,000)."""
+        return min(self.num_samples * self.retry_sample_factor**no_plan_attempts, 20_000)
 
 
 RETRYABLE = ("UNAVAILABLE",)
@@ -211,7 +228,7 @@ class ClutterRunner:
             if not left:
                 end = "tray_empty"
                 break
-            rec, cause_key = self.attempt(index, seed, attempt, state)
+            rec, cause_key = self.attempt(index, seed, attempt, state, c.samples_after(no_grasp))
             attempts.append(rec)
             print(
                 f"{c.scenario} round {index} attempt {attempt}: {rec['outcome']}"
@@ -257,7 +274,9 @@ class ClutterRunner:
         log.info("round %d: %s", index, round_line)
         return [*attempts, round_line]
 
-    def attempt(self, index: int, seed: int, attempt: int, state) -> tuple[dict, tuple]:
+    def attempt(
+        self, index: int, seed: int, attempt: int, state, num_samples: int | None = None
+    ) -> tuple[dict, tuple]:
         c = self.config
         secs: dict[str, float] = {}
         t = time.perf_counter()
@@ -266,7 +285,7 @@ class ClutterRunner:
         if self.first_capture is None:
             self.first_capture = cap
         req = detection_pb2.DetectGraspsRequest(cloud=cap.cloud)
-        req.params.num_samples = c.num_samples
+        req.params.num_samples = num_samples or c.num_samples
         req.params.min_score = c.min_score
         req.params.max_grasps = c.max_grasps
         req.params.min_aperture_m = c.min_aperture_m
@@ -292,6 +311,7 @@ class ClutterRunner:
             "round": index,
             "round_seed": seed,
             "attempt": attempt,
+            "num_samples": req.params.num_samples,
             "grasps_detected": len(det.grasps),
             "plans": len(plans.plans),
             "pruned": {
