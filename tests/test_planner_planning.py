@@ -360,3 +360,24 @@ def test_pads_that_would_close_on_a_sliver_are_pruned_for_width():
     # a 4 cm block where the pads are is planned with the check on
     solid = block(centre, (0.03, 0.04, 0.03), step=0.002)
     assert len(plan_grasps(grasps, solid, Q_NOW).plans) == 1
+
+
+def test_fingers_closing_onto_the_tray_wall_are_a_collision():
+    """A grasp beside the tray's +x wall, 2.5 cm from it, the wall's top 1 cm above the pads:
+    the open +x finger reaches past the wall and clears it by 5 mm; closing to 3 cm it would
+    sweep through the wall, so the grasp is a collision. Wide enough, it stops short."""
+    scene = SceneParams()
+    half = 0.5 * scene.tray_wall_thickness
+    wall_x = scene.tray_centre_xy[0] + 0.5 * scene.tray_size_xy[0] - half
+    wall_top = scene.table_top_z + scene.tray_wall_height
+    centre = [wall_x - 0.025, scene.tray_centre_xy[1], wall_top - 0.01]
+    across = (1.0, 0.0, 0.0)
+    fixed = PlannerParams(fit_pads=False)
+    narrow = top_down(centre, width=0.03, binormal=across)
+    closing = plan_grasps(narrow, np.zeros((0, 3)), Q_NOW, fixed)
+    assert closing.plans == [] and closing.pruned["collision"] == 1
+    open_only = PlannerParams(fit_pads=False, check_closing=False)
+    assert len(plan_grasps(narrow, np.zeros((0, 3)), Q_NOW, open_only).plans) == 1
+    # 6.6 cm wide: the +x pad stops 3.3 cm out, beyond the wall's face (2 mm clear)
+    wide = top_down(centre, width=0.066, binormal=across)
+    assert len(plan_grasps(wide, np.zeros((0, 3)), Q_NOW, fixed).plans) == 1

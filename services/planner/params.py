@@ -160,6 +160,9 @@ class PlannerParams:
     voxel_size: float = 0.01
     # Added to every robot sphere against the cloud, the scene boxes and the body.
     collision_margin: float = 0.0
+    # The fingers closing from open to the grasp's width, checked against the table and tray
+    # (planning.Planner._closing_clear); the open fingers are checked either way.
+    check_closing: bool = True
     # Wide finger slot: both finger origins 11.75 mm further out, which gives the 30.0-71.7 mm
     # pad gap of SIMULATION.md with the pads as true cylinders (as the robot service loads
     # them; SIMULATION.md's 12.75 mm was measured on the pads' mesh hulls, 1 mm fatter a side).

@@ -19,7 +19,9 @@ plan_grasps follows the paper's section V-D, batched over all grasps:
    followed on their branch to the pre-grasp and the lift (IK at every approach sample); of
    those that make it, the max_solutions_per_grasp nearest are tested:
    the gripper at the grasp and every approach_step back to the pre-grasp against the cloud
-   (2 cm cubes, the grasp's closing region left out) and the table/tray; the arm at the grasp,
+   (voxel_size cubes, the grasp's closing region left out) and the table/tray, and its
+   fingers closing from open to the grasp's width against the table/tray (check_closing:
+   the tray's wall can lie between open fingers); the arm at the grasp,
    along the approach (IK followed on the same free value and branch) and at the lift against
    the cloud, the table/tray and the robot's body, and itself. Grasps with no clear solution
    are pruned ("collision"; "no_ik" when the pre-grasp or lift pose had no solution on any of
@@ -179,6 +181,12 @@ class Planner:
         fine = arm_spheres(self.arm, 1.0, finger_slot_offset)
         self.arm_links = fine.subset(fine.frame != TOOL_FRAME)
         self.gripper = _symmetrized(fine.subset(fine.frame == TOOL_FRAME))
+        # the finger links' spheres, which move in along the tool's y as the fingers close
+        is_finger = np.array(["finger" in part for part in self.gripper.part])
+        self.fingers = self.gripper.subset(is_finger)
+        self.finger_inward = -np.sign(self.fingers.centres[:, 1])[:, None] * np.array(
+            [0.0, 1.0, 0.0]
+        )
         self.self_gripper = _coarse_gripper()
         self.body = body_model(self.arm)
         self.body_grid = StaticObstacles(
@@ -275,6 +283,29 @@ class Planner:
             scene_lo,
             scene_hi,
         )
+
+    def _closing_clear(self, rot, pos, closed_gap, scene_lo, scene_hi, params) -> np.ndarray:
+        """(G,) True where the fingers, closing from open to ``closed_gap`` (m, the grasp's
+        width), stay clear of the scene boxes. _gripper_clear tests the open fingers only; on a
+        tilted grasp the closing direction points down and a finger sweeps toward the tray
+        floor on its way to the object (seen: a pad pressed on the floor at 8.7 N, open, while
+        the other closed on a clamp). The object itself is between the fingers, and the cloud
+        there is the closing region, left out as for the open fingers."""
+        if not params.check_closing or not len(pos):
+            return np.ones(len(pos), dtype=bool)
+        travel = 0.5 * np.clip(self.dims.open_gap - np.asarray(closed_gap), 0.0, None)
+        # thirds of the travel: a step under the finger spheres' 9-11 mm radii
+        steps = travel[:, None] * np.array([1.0 / 3.0, 2.0 / 3.0, 1.0])[None, :]  # (G, 3)
+        local = (
+            self.fingers.centres[None, None]
+            + steps[:, :, None, None] * self.finger_inward[None, None]
+        )  # (G, 3, F, 3)
+        world = np.einsum("gij,gkfj->gkfi", rot, local) + pos[:, None, None, :]
+        radii = np.broadcast_to(
+            self.fingers.radii + params.collision_margin, world.shape[:3]
+        ).reshape(-1)
+        hit = spheres_hit_boxes(world.reshape(-1, 3), radii, scene_lo, scene_hi)
+        return ~hit.reshape(len(pos), -1).any(axis=1)
 
     def _gripper_clear_spheres(
         self, rot, pos, obstacles, region_lo, region_hi, scene_lo, scene_hi, params
@@ -495,9 +526,12 @@ class Planner:
         flip = np.concatenate([np.zeros(len(sol), bool), np.ones(int(twin.sum()), bool)])
         return q, owner, branch, flip
 
-    def _plan_entries(self, c: _Call, rot, pos, depth, narrow, shift, bases) -> _Entries:
+    def _plan_entries(
+        self, c: _Call, rot, pos, depth, narrow, shift, bases, closed_gap
+    ) -> _Entries:
         """Steps 2-4 for a batch of entries (tool poses): IK, joint-limit margin, collisions.
-        Entries flagged ``narrow`` are solved (for has_ik) but planned no further."""
+        Entries flagged ``narrow`` are solved (for has_ik) but planned no further;
+        ``closed_gap`` is where each entry's fingers stop (its grasp's width)."""
         ik, q_ref, obstacles, params, seconds = c.ik, c.q_ref, c.obstacles, c.params, c.seconds
         region_lo, region_hi, scene_lo, scene_hi = c.region_lo, c.region_hi, c.scene_lo, c.scene_hi
         scene_grid = c.scene_grid
@@ -537,6 +571,9 @@ class Planner:
                 scene_lo,
                 scene_hi,
                 params,
+            )
+            grip_ok[candidates] &= self._closing_clear(
+                rot[candidates], pos[candidates], closed_gap[candidates], scene_lo, scene_hi, params
             )
         seconds["collision_gripper"] = (
             seconds.get("collision_gripper", 0.0) + time.perf_counter() - t
@@ -726,6 +763,7 @@ class Planner:
                         narrow,
                         lvl_shift,
                         lvl_bases,
+                        grasps.widths[gi[pending]],
                     ),
                 )
             )
@@ -781,6 +819,15 @@ class Planner:
                     obstacles,
                     region_lo,
                     region_hi,
+                    scene_lo,
+                    scene_hi,
+                    params,
+                )
+                idx = np.flatnonzero(ok_m)
+                ok_m[idx] = self._closing_clear(
+                    m_rot[idx],
+                    m_pos[idx],
+                    grasps.widths[gi[survivors[moved[idx]]]],
                     scene_lo,
                     scene_hi,
                     params,
