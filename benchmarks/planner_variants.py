@@ -10,7 +10,9 @@ max_grasps), and every variant plans the same grasps on the same cloud. With --e
 best K plans of each variant are executed, each on the scene poured again from its seed.
 Variants (PlannerParams): default; floor_points_kept (the tray's own points kept as
 obstacles); fixed_pads (pads at the closing region's middle); paper_2cm_cubes (the paper's
-obstacle cubes instead of the default 1 cm).
+obstacle cubes instead of the default 1 cm); open_fingers_only (the closing fingers not
+checked against the table and tray: seeds 20-31, execute 2, 155 plans and 18 of 24 held,
+against 153 and the same 18 of 24).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ VARIANTS = {
     "floor_points_kept": PlannerParams(scene=SceneParams(surface_points_band=0.0)),
     "fixed_pads": PlannerParams(fit_pads=False),
     "paper_2cm_cubes": PlannerParams(voxel_size=0.02),
+    "open_fingers_only": PlannerParams(check_closing=False),
 }
 
 
