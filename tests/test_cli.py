@@ -66,9 +66,10 @@ def test_bad_number_of_samples(tmp_path, capsys):
 def test_clutter_config_samples_more_after_attempts_without_a_plan():
     from graspd.clutter import ClutterConfig
 
-    c = ClutterConfig(num_samples=500)
+    c = ClutterConfig(num_samples=500, retry_sample_factor=2)
     assert [c.samples_after(k) for k in range(3)] == [500, 1000, 2000]
-    assert ClutterConfig(retry_sample_factor=1).samples_after(2) == 500
-    assert ClutterConfig(num_samples=5000).samples_after(3) == 20_000  # the service's limit
+    assert ClutterConfig().samples_after(2) == 500  # off by default
+    big = ClutterConfig(num_samples=5000, retry_sample_factor=2)
+    assert big.samples_after(3) == 20_000  # the service's limit
     with pytest.raises(InvalidArgumentError, match="retry_sample_factor"):
         ClutterConfig(retry_sample_factor=0)

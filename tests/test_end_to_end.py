@@ -53,6 +53,8 @@ def _bench(services, out, rounds, scenario="passive"):
         "--json",
         "--num-samples",
         "150",
+        "--retry-sample-factor",
+        "2",
         "--max-attempts",
         ROUND_ATTEMPTS,
         "--detection",
@@ -78,7 +80,8 @@ def test_one_short_round_end_to_end(services, tmp_path):
         assert set(a["seconds"]) >= {"robot_capture", "detection", "planner"}
         if a["outcome"] != "no_feasible_plan":
             assert a["grasp"]["width_m"] > 0 and a["utility"] is not None
-    # after each attempt with no feasible plan the next samples twice as many candidates
+    # --retry-sample-factor 2: after each attempt with no feasible plan the next samples
+    # twice as many candidates
     in_a_row = 0
     for a in attempts:
         assert a["num_samples"] == 150 * 2**in_a_row

@@ -458,7 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument(
         "--retry-sample-factor",
         type=int,
-        default=2,
+        default=1,
         help="after an attempt with no feasible plan, sample this many times more (1: never)",
     )
     demo.add_argument("--out", default="runs/demo", help="results, summary, PNGs and logs")
@@ -484,7 +484,7 @@ def build_parser() -> argparse.ArgumentParser:
     clutter.add_argument(
         "--retry-sample-factor",
         type=int,
-        default=2,
+        default=1,
         help="after an attempt with no feasible plan, sample this many times more (1: never)",
     )
     clutter.add_argument("--detection", default="127.0.0.1:50051")

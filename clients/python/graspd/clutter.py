@@ -82,11 +82,12 @@ class ClutterConfig:
     max_aperture_m: float = 0.07
     max_attempts: int = 30
     no_grasp_limit: int = 3
-    # After an attempt with no feasible plan, the next samples this many times more candidates
-    # (500, 1,000, 2,000): the scene has not changed, so a rerun with the same count mostly
-    # finds the same nothing. Measured on 12 sparse end-of-round scenes (passive, 2 seeds of
-    # detection each): the 2 with no plan at 500 and at 1,000 samples had 1-2 at 2,000.
-    retry_sample_factor: int = 2
+    # After an attempt with no feasible plan, the next may sample this many times more
+    # candidates (2: 500, 1,000, 2,000), since the scene has not changed. Off (1) by default:
+    # measured on the passive benchmark (seed 1, 15 rounds), the attempts at 1,000 and 2,000
+    # samples held 11 of 35 grasps (those at 500: 97 of 144), so the tray's leftovers were
+    # cleared a little further (72% instead of 70%) at the cost of the success rate.
+    retry_sample_factor: int = 1
     same_failure_limit: int = 3
     timeout_s: float = 120.0
     retry_for_s: float = 180.0  # how long a service may be unavailable before the run fails
