@@ -21,7 +21,7 @@ plan_grasps follows the paper's section V-D, batched over all grasps:
    the gripper at the grasp and every approach_step back to the pre-grasp against the cloud
    (voxel_size cubes, the grasp's closing region left out) and the table/tray, and its
    fingers closing from open to the grasp's width against the table/tray (check_closing:
-   the tray's wall can lie between open fingers); the arm at the grasp,
+   the tray's wall can stand between open fingers); the arm at the grasp,
    along the approach (IK followed on the same free value and branch) and at the lift against
    the cloud, the table/tray and the robot's body, and itself. Grasps with no clear solution
    are pruned ("collision"; "no_ik" when the pre-grasp or lift pose had no solution on any of
@@ -286,11 +286,12 @@ class Planner:
 
     def _closing_clear(self, rot, pos, closed_gap, scene_lo, scene_hi, params) -> np.ndarray:
         """(G,) True where the fingers, closing from open to ``closed_gap`` (m, the grasp's
-        width), stay clear of the scene boxes. _gripper_clear tests the open fingers only; on a
-        tilted grasp the closing direction points down and a finger sweeps toward the tray
-        floor on its way to the object (seen: a pad pressed on the floor at 8.7 N, open, while
-        the other closed on a clamp). The object itself is between the fingers, and the cloud
-        there is the closing region, left out as for the open fingers."""
+        width), stay clear of the scene boxes. _gripper_clear tests the open fingers only, and
+        a box's edge (the tray's wall) can stand between them, where a closing finger sweeps
+        through it (seen on active scene 1003: one pad pressed on the tray at 8.7 N and stayed
+        open while the other closed on a clamp). A plane cannot: a closed finger is never
+        lower than the other, open one. The object itself is between the fingers, and the
+        cloud there is the closing region, left out as for the open fingers."""
         if not params.check_closing or not len(pos):
             return np.ones(len(pos), dtype=bool)
         travel = 0.5 * np.clip(self.dims.open_gap - np.asarray(closed_gap), 0.0, None)
