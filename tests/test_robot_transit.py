@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from services.robot.settings import SimSettings
-from services.robot.transit import transit_path
+from services.robot.transit import lowering_transit_path, transit_path
 
 
 @pytest.fixture(scope="module")
@@ -113,11 +113,8 @@ def test_a_lower_across_leg_is_tried_before_the_joint_space_fallback(sim):
     # the path it took: its across leg over the bin's rim with room to spare
     lay = sim.settings.layout
     rim = lay.table_top_z + lay.bin_wall_height
-    path = next(
-        p
-        for lower in control.transit_lower_by
-        if (p := transit_path(sim.kinematics, sim.home, ELBOW_LIMITED_PRE, transit_z - lower))
-        is not None
+    path = lowering_transit_path(
+        sim.kinematics, sim.home, ELBOW_LIMITED_PRE, transit_z, control.transit_lower_by
     )
     heights = [sim.kinematics.forward(q)[0][2] for q in path]
     pre_z = sim.kinematics.forward(ELBOW_LIMITED_PRE)[0][2]

@@ -132,14 +132,14 @@ class GraspClassifier:
                 f" got {images.shape}",
             )
         self.net.eval()
+        if mirror_average:
+            from services.detection.training.mirror import mirror_images
         out = np.empty(len(images), dtype=np.float64)
         for lo in range(0, len(images), self.batch_size):
             deadline.check("classification")
             batch = torch.from_numpy(np.ascontiguousarray(images[lo : lo + self.batch_size]))
             views = [batch]
             if mirror_average:
-                from services.detection.training.mirror import mirror_images
-
                 binormal = mirror_images(batch, self.representation, 1)
                 views += [
                     binormal,

@@ -43,7 +43,7 @@ import pybullet as pb
 from services.robot.baxter import Baxter, Kinematics
 from services.robot.scene import SceneObject, body_pose, in_tray, lowest_point_z
 from services.robot.settings import ControlSettings, LayoutSettings, PhysicsSettings
-from services.robot.transit import transit_path
+from services.robot.transit import lowering_transit_path
 
 CAUSES = (
     "none",
@@ -193,12 +193,13 @@ class ArmController:
         """Move to ``q_goal`` up, across at ``transit_z`` (else at the lower heights of
         ``transit_lower_by``) and down (transit.py), or by a plain joint-space move when no
         such path solves. Returns (simulated s, monitor's finding)."""
-        q_now = self.robot.arm_positions()
-        path = None
-        for lower in (0.0, *self.control.transit_lower_by):
-            path = transit_path(self.kin, q_now, q_goal, transit_z - lower)
-            if path is not None:
-                break
+        path = lowering_transit_path(
+            self.kin,
+            self.robot.arm_positions(),
+            q_goal,
+            transit_z,
+            self.control.transit_lower_by,
+        )
         self.transit_fallbacks += path is None
         if path is None:
             return self.move(q_goal, monitor=monitor)

@@ -167,6 +167,22 @@ def transit_path(
     return None
 
 
+def lowering_transit_path(
+    kin: Kinematics,
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    transit_z: float,
+    lower_by: tuple[float, ...] = (),
+) -> np.ndarray | None:
+    """transit_path across at ``transit_z``, else at each of ``transit_z - lower_by`` in turn
+    (an arm whose elbow limit stops it below the crossing height may cross lower)."""
+    for lower in (0.0, *lower_by):
+        path = transit_path(kin, q_from, q_to, transit_z - lower)
+        if path is not None:
+            return path
+    return None
+
+
 def _transit(
     kin,
     q_from,
