@@ -573,8 +573,9 @@ class Planner:
                 scene_hi,
                 params,
             )
-            grip_ok[candidates] &= self._closing_clear(
-                rot[candidates], pos[candidates], closed_gap[candidates], scene_lo, scene_hi, params
+            clear_open = candidates[grip_ok[candidates]]
+            grip_ok[clear_open] = self._closing_clear(
+                rot[clear_open], pos[clear_open], closed_gap[clear_open], scene_lo, scene_hi, params
             )
         seconds["collision_gripper"] = (
             seconds.get("collision_gripper", 0.0) + time.perf_counter() - t
