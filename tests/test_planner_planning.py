@@ -153,6 +153,27 @@ def test_higher_grasps_rank_first():
     assert [p.grasp_index for p in result.plans] == [1, 0]
 
 
+def test_the_score_term_ranks_a_lower_but_surer_grasp_first():
+    # 2 cm lower (0.2 of utility at the default height weight) but scored 0.9 against 0.55
+    rot = hand_rotation(DOWN, np.array([0.0, 1.0, 0.0]))
+    pos = np.array([[0.6, -0.35, -0.12], [0.6, -0.30, -0.14]]) - 0.03 * rot[:, 0]
+    grasps = GraspBatch(
+        pos, np.stack([rot, rot]), np.array([0.05, 0.05]), scores=np.array([0.55, 0.9])
+    )
+    by_height = PlannerParams(utility=UtilityWeights(cspace=0.0, score=0.0), average=False)
+    by_score = PlannerParams(utility=UtilityWeights(cspace=0.0, score=2.0), average=False)
+    first = [plan_grasps(grasps, np.zeros((0, 3)), Q_NOW, p).plans for p in (by_height, by_score)]
+    assert [p.grasp_index for p in first[0]] == [0, 1]
+    assert [p.grasp_index for p in first[1]] == [1, 0]
+    assert first[1][0].terms["score"] == pytest.approx(0.9)
+    assert first[1][0].utility - first[0][0].utility == pytest.approx(2.0 * 0.9 - 0.2, abs=0.02)
+    # a batch without scores: the term is 0 for every grasp
+    plain = GraspBatch(pos, np.stack([rot, rot]), np.array([0.05, 0.05]))
+    assert [
+        p.terms["score"] for p in plan_grasps(plain, np.zeros((0, 3)), Q_NOW, by_score).plans
+    ] == [0.0, 0.0]
+
+
 def test_averaging_on_a_synthetic_cluster():
     rng = np.random.default_rng(0)
     rot = hand_rotation(DOWN, np.array([0.0, 1.0, 0.0]))

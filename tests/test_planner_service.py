@@ -117,3 +117,21 @@ def test_bad_input_names_the_field(server, scene, transport):
             client.plan(req)
         assert info.value.field == "params.min_width_m"
         assert client.plan(_request(scene, batch, max_plans=1)).plans  # still serving
+
+
+def test_the_score_weight_over_the_wire(server, scene):
+    _, batch = scene
+    scores = np.random.default_rng(3).uniform(0.5, 1.0, len(batch.widths))
+    scored = GraspBatch(batch.positions, batch.rotations, batch.widths, scores)
+    with PlannerClient(server.http_url) as client:
+        off = client.plan(_request(scene, scored, max_plans=1000, weight_score=0.0))
+        on = client.plan(_request(scene, scored, max_plans=1000, weight_score=20.0))
+        assert len(on.plans) == len(off.plans) > 1
+        for p in on.plans:
+            assert p.terms.score == pytest.approx(scores[p.grasp_index], abs=1e-6)
+        by_index = {p.grasp_index: p.utility for p in off.plans}
+        for p in on.plans:
+            assert p.utility == pytest.approx(by_index[p.grasp_index] + 20.0 * p.terms.score)
+        with pytest.raises(GraspdError) as info:
+            client.plan(_request(scene, scored, weight_score=-1.0))
+        assert info.value.field == "params.weight_score"

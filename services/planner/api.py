@@ -53,6 +53,7 @@ def _params(msg: planning_pb2.PlannerParams) -> tuple[PlannerParams, int]:
         "weight_width": "width",
         "weight_verticality": "approach",
         "weight_cspace_distance": "cspace",
+        "weight_score": "score",
     }
     # Bounds a real set-up never needs to exceed; beyond them the geometry degenerates.
     limits = {
@@ -181,6 +182,7 @@ class PlannerCore:
                         width_m=p.terms["width"],
                         approach_angle_rad=p.terms["approach_angle"],
                         cspace_distance_rad=p.terms["cspace_distance"],
+                        score=p.terms["score"],
                     ),
                     gripper_pose=wire.pose(p.tool_position, tool_q[i]),
                     pad_depth_m=p.pad_depth,

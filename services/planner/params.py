@@ -108,19 +108,23 @@ class UtilityWeights:
     """utility = height * z + ... (see utility.py): each weight is per unit of its term.
 
     Defaults make 10 cm of height, a top-down instead of a 36-degree tilt (0.63 rad), 2 cm of
-    width off the preferred, and 6 rad of joint travel roughly equal (1.0 each): the paper
-    found grasping the highest object from the top works best, and shorter travel is a tie-
-    breaker.
+    width off the preferred, 6 rad of joint travel and 0.2 of the detector's score roughly
+    equal (1.0 each): the paper found grasping the highest object from the top works best,
+    and shorter travel is a tie-breaker. The score term is not the paper's: on 31 poured
+    scenes (benchmarks.planner_variants, seeds 20-51, best 2 plans executed) the best plans
+    held 44 of 62 without it and 47, 50, 49 and 48 of 62 at weights 2, 5, 10 and 20; the
+    dropped ones had scored lower (clutter records: 0.69 mean against 0.77 for the held).
     """
 
     height: float = 10.0  # per metre of grasp height (base z)
     width: float = 50.0  # per metre of |width - preferred_width|
     approach: float = 1.6  # per radian between the approach and straight down
     cspace: float = 0.17  # per radian of joint-space distance
+    score: float = 5.0  # per unit of the detector's score (0-1)
     preferred_width: float = 0.05  # the middle of the 3-7 cm range
 
     def __post_init__(self) -> None:
-        for name in ("height", "width", "approach", "cspace", "preferred_width"):
+        for name in ("height", "width", "approach", "cspace", "score", "preferred_width"):
             _non_negative(getattr(self, name), f"utility.{name}")
 
 

@@ -863,13 +863,21 @@ class Planner:
         # ranked on GPD's own grasp (its closing region's middle), whatever depth the pads took
         centres = final_pos - shift[survivors] + params.pad_depth * g_rot[:, :, 0]
         widths = grasps.widths[gi[survivors]]
-        terms = utility_terms(centres, g_rot[:, :, 0], widths, q_grasp, q_ref)
+        scores = grasps.scores if grasps.scores is not None else np.full(n, np.nan)
+        terms = utility_terms(
+            centres, g_rot[:, :, 0], widths, q_grasp, q_ref, scores[gi[survivors]]
+        )
         util = terms.utility(params.utility)
         order = np.argsort(-util, kind="stable")
-        scores = grasps.scores if grasps.scores is not None else np.full(n, np.nan)
         t_rot = _flip_rot(rot[survivors], flip[final_rows])
         t_pos = gripper.tool_positions(final_pos, g_rot, params.pad_depth)
-        term_arrays = [terms.height, terms.width, terms.approach_angle, terms.cspace_distance]
+        term_arrays = [
+            terms.height,
+            terms.width,
+            terms.approach_angle,
+            terms.cspace_distance,
+            terms.score_values(),
+        ]
         plans = [
             Plan(
                 grasp_index=int(gi[survivors[k]]),

@@ -5,11 +5,13 @@ to the nominal arm configuration.
               - w_width * |width - preferred_width|
               - w_approach * approach_angle
               - w_cspace * cspace_distance
+              + w_score * score
 
 height: base-frame z (m) of the point between the pads; width: the grasp's required width
 (m); approach_angle: angle (rad) between the approach vector and straight down (0 = top-down,
 pi/2 = from the side); cspace_distance: Euclidean norm (rad) of the joint-space move from the
-reference configuration to the grasp configuration. Weights: params.UtilityWeights. The paper
+reference configuration to the grasp configuration; score: the detector's score of the grasp
+in [0, 1] (0 where it sent none). Weights: params.UtilityWeights. The paper
 names the four inputs but not the formula; this linear form keeps each term's share readable
 (every plan reports its terms).
 """
@@ -22,7 +24,7 @@ import numpy as np
 
 from services.planner.params import UtilityWeights
 
-TERMS = ("height", "width", "approach_angle", "cspace_distance")
+TERMS = ("height", "width", "approach_angle", "cspace_distance", "score")
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,7 @@ class UtilityTerms:
     width: np.ndarray  # (N,) metres (the grasp's required width)
     approach_angle: np.ndarray  # (N,) radians from straight down
     cspace_distance: np.ndarray  # (N,) radians
+    score: np.ndarray | None = None  # (N,) the detector's score; None or NaN counts as 0
 
     def utility(self, w: UtilityWeights) -> np.ndarray:
         return (
@@ -38,7 +41,13 @@ class UtilityTerms:
             - w.width * np.abs(self.width - w.preferred_width)
             - w.approach * self.approach_angle
             - w.cspace * self.cspace_distance
+            + w.score * self.score_values()
         )
+
+    def score_values(self) -> np.ndarray:
+        if self.score is None:
+            return np.zeros_like(self.height)
+        return np.nan_to_num(self.score, nan=0.0)
 
 
 def approach_angles(approaches: np.ndarray) -> np.ndarray:
@@ -52,10 +61,12 @@ def utility_terms(
     widths: np.ndarray,
     q_grasp: np.ndarray,
     q_reference: np.ndarray,
+    scores: np.ndarray | None = None,
 ) -> UtilityTerms:
     return UtilityTerms(
         np.asarray(centres)[:, 2].copy(),
         np.asarray(widths, dtype=np.float64).copy(),
         approach_angles(approaches),
         np.linalg.norm(np.asarray(q_grasp) - np.asarray(q_reference), axis=1),
+        None if scores is None else np.nan_to_num(np.asarray(scores, np.float64), nan=0.0),
     )
