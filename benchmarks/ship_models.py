@@ -66,6 +66,13 @@ def card(rows: list[dict], manifest: dict | None) -> str:
             f"{v['accuracy']:.3f} | {v['rahp_99']:.3f} | "
             f"{o['accuracy']:.3f} | {o['rahp_99']:.3f} | `{r['sha256']}` |"
         )
+    for r in rows:
+        if r.get("init"):
+            lines += [
+                "",
+                f"{r['file']}: its {r['iterations']} iterations started from the weights of "
+                f"{r['init']}, not from random ones (docs/results.md says which run that was).",
+            ]
     lines += [
         "",
         "Solver: SGD, batch 64, momentum 0.9, weight decay 0.0005, Caffe's inv policy",
@@ -107,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
                 "base_lr": meta["solver"]["base_lr"],
                 "mirror": bool(meta["solver"].get("mirror", False)),
                 "train_examples": meta["train_examples"],
+                "init": meta.get("init_weights"),
                 "views": views,
                 "objects": objects,
                 "sha256": digest,
