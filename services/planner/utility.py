@@ -11,9 +11,9 @@ height: base-frame z (m) of the point between the pads; width: the grasp's requi
 (m); approach_angle: angle (rad) between the approach vector and straight down (0 = top-down,
 pi/2 = from the side); cspace_distance: Euclidean norm (rad) of the joint-space move from the
 reference configuration to the grasp configuration; score: the detector's score of the grasp
-in [0, 1] (0 where it sent none). Weights: params.UtilityWeights. The paper
-names the four inputs but not the formula; this linear form keeps each term's share readable
-(every plan reports its terms).
+in [0, 1] (0 where it sent none). Weights: params.UtilityWeights. The paper names the first
+four inputs but not the formula (the score term is ours, measured in params.UtilityWeights);
+this linear form keeps each term's share readable (every plan reports its terms).
 """
 
 from __future__ import annotations
