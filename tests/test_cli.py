@@ -73,3 +73,43 @@ def test_clutter_config_samples_more_after_attempts_without_a_plan():
     assert big.samples_after(3) == 20_000  # the service's limit
     with pytest.raises(InvalidArgumentError, match="retry_sample_factor"):
         ClutterConfig(retry_sample_factor=0)
+
+
+def test_the_runner_passes_over_plans_close_to_a_failed_grasp():
+    from graspd.clutter import ClutterConfig, _position_approach, first_untried
+    from graspd.v1 import planning_pb2
+    from services.common.transforms import quaternions_from_rotations
+
+    def plan(position, approach_deg):
+        t = np.deg2rad(approach_deg)  # approach tilted about y from straight down
+        approach = np.array([np.sin(t), 0.0, -np.cos(t)])
+        rot = np.stack([approach, [0.0, 1.0, 0.0], np.cross(approach, [0.0, 1.0, 0.0])], 1)
+        q = quaternions_from_rotations(rot[None])[0]
+        p = planning_pb2.GraspPlan()
+        p.grasp.pose.position.x, p.grasp.pose.position.y, p.grasp.pose.position.z = position
+        o = p.grasp.pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in q)
+        return p
+
+    plans = [plan((0.6, -0.3, -0.1), 0), plan((0.61, -0.3, -0.1), 40), plan((0.65, -0.3, -0.1), 0)]
+    identity = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
+    _, approach = _position_approach({"position": [0.6, -0.3, -0.1], "quaternion": identity})
+    assert np.allclose(approach, [1.0, 0.0, 0.0])  # a frame's x axis
+    failed = [_position_approach({"position": [0.6, -0.3, -0.1], "quaternion": _q(plans[0])})]
+    assert np.allclose(failed[0][1], [0.0, 0.0, -1.0], atol=1e-9)
+    assert first_untried(plans, [], 0.02, 0.35) == 0
+    # the first is the failed grasp; the second 1 cm away but tilted 40 degrees: a new grasp
+    assert first_untried(plans, failed, 0.02, 0.35) == 1
+    # within 20 degrees of a 40-degree tilt too: the third, 5 cm away
+    failed.append(_position_approach({"position": [0.61, -0.3, -0.1], "quaternion": _q(plans[1])}))
+    assert first_untried(plans, failed, 0.02, 0.35) == 2
+    failed.append(_position_approach({"position": [0.65, -0.3, -0.1], "quaternion": _q(plans[2])}))
+    assert first_untried(plans, failed, 0.02, 0.35) == 0  # all tried: the best again
+    assert first_untried(plans, failed[:1], 0.0, 0.35) == 0  # off
+    with pytest.raises(InvalidArgumentError, match="avoid_failed_m"):
+        ClutterConfig(avoid_failed_m=-1.0)
+
+
+def _q(p) -> dict:
+    o = p.grasp.pose.orientation
+    return {"x": o.x, "y": o.y, "z": o.z, "w": o.w}

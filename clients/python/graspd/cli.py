@@ -231,6 +231,7 @@ def _clutter_config(args: argparse.Namespace, **addresses: str):
         out=Path(args.out),
         num_samples=args.num_samples,
         retry_sample_factor=args.retry_sample_factor,
+        avoid_failed_m=args.avoid_failed_m,
         max_attempts=args.max_attempts,
         **addresses,
     )
@@ -461,6 +462,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         help="after an attempt with no feasible plan, sample this many times more (1: never)",
     )
+    demo.add_argument(
+        "--avoid-failed-m",
+        type=float,
+        default=0.02,
+        help="pass over plans this close (and within 20 degrees) to a grasp that failed in the "
+        "round (0: never)",
+    )
     demo.add_argument("--out", default="runs/demo", help="results, summary, PNGs and logs")
     demo.set_defaults(fn=cmd_demo)
 
@@ -486,6 +494,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=1,
         help="after an attempt with no feasible plan, sample this many times more (1: never)",
+    )
+    clutter.add_argument(
+        "--avoid-failed-m",
+        type=float,
+        default=0.02,
+        help="pass over plans this close (and within 20 degrees) to a grasp that failed in the "
+        "round (0: never)",
     )
     clutter.add_argument("--detection", default="127.0.0.1:50051")
     clutter.add_argument("--planner", default="127.0.0.1:50052")

@@ -31,6 +31,8 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from graspd.client import DetectionClient, PlannerClient, RobotClient
 from graspd.v1 import detection_pb2, planning_pb2, robot_pb2
 from services.common.errors import InvalidArgumentError
@@ -88,6 +90,13 @@ class ClutterConfig:
     # samples held 11 of 35 grasps (those at 500: 97 of 144), so the tray's leftovers were
     # cleared a little further (72% instead of 70%) at the cost of the success rate.
     retry_sample_factor: int = 1
+    # A plan whose grasp lies within this distance (m) and approach angle (rad) of a grasp that
+    # already failed in this round is passed over for the next best (0: never): a collision
+    # before closing leaves the scene as it was, the same cloud gives the same grasps, and
+    # with the score in the utility the same plan came first again until the round ended on
+    # "the same failure 3 times" (seed 1 passive: 7 of 15 rounds, 3 with identical grasps).
+    avoid_failed_m: float = 0.02
+    avoid_failed_rad: float = 0.35
     same_failure_limit: int = 3
     timeout_s: float = 120.0
     retry_for_s: float = 180.0  # how long a service may be unavailable before the run fails
@@ -98,6 +107,9 @@ class ClutterConfig:
             raise InvalidArgumentError(
                 "retry_sample_factor", f"must be at least 1, got {self.retry_sample_factor}"
             )
+        for name in ("avoid_failed_m", "avoid_failed_rad"):
+            if not getattr(self, name) >= 0.0:
+                raise InvalidArgumentError(name, f"must be at least 0, got {getattr(self, name)}")
 
     def round_seed(self, index: int) -> int:
         return self.seed * 1000 + index
@@ -222,6 +234,7 @@ class ClutterRunner:
         removed: set[int] = set()
         no_grasp = 0
         same_failure: Counter = Counter()
+        failed: list[tuple[np.ndarray, np.ndarray]] = []  # (position, approach) of failures
         end = "max_attempts"
         for attempt in range(c.max_attempts):
             state = self._robot_call(self.robot.state)
@@ -229,7 +242,9 @@ class ClutterRunner:
             if not left:
                 end = "tray_empty"
                 break
-            rec, cause_key = self.attempt(index, seed, attempt, state, c.samples_after(no_grasp))
+            rec, cause_key = self.attempt(
+                index, seed, attempt, state, c.samples_after(no_grasp), failed
+            )
             attempts.append(rec)
             print(
                 f"{c.scenario} round {index} attempt {attempt}: {rec['outcome']}"
@@ -245,6 +260,8 @@ class ClutterRunner:
                     break
                 continue
             no_grasp = 0
+            if rec["outcome"] == "failure":
+                failed.append(_position_approach(rec["grasp"]))
             if rec["outcome"] == "failure" and cause_key[0] is not None:
                 # The same failure on the same object; a failure that touched no known
                 # object cannot repeat "on the same object".
@@ -276,7 +293,13 @@ class ClutterRunner:
         return [*attempts, round_line]
 
     def attempt(
-        self, index: int, seed: int, attempt: int, state, num_samples: int | None = None
+        self,
+        index: int,
+        seed: int,
+        attempt: int,
+        state,
+        num_samples: int | None = None,
+        failed: list[tuple[np.ndarray, np.ndarray]] | None = None,
     ) -> tuple[dict, tuple]:
         c = self.config
         secs: dict[str, float] = {}
@@ -334,7 +357,9 @@ class ClutterRunner:
                 utility=None,
             )
             return rec, (None, "no_feasible_plan")
-        best = plans.plans[0]
+        pick = first_untried(plans.plans, failed or [], c.avoid_failed_m, c.avoid_failed_rad)
+        best = plans.plans[pick]
+        rec["passed_over"] = pick
         t = time.perf_counter()
         out = self._robot_call(self.robot.execute, best)
         secs["robot_execute"] = time.perf_counter() - t
@@ -350,13 +375,7 @@ class ClutterRunner:
             object_id=out.object_id or None,
             object_name=out.object_name or None,
             grasp={
-                "position": [g.pose.position.x, g.pose.position.y, g.pose.position.z],
-                "quaternion": {
-                    "x": g.pose.orientation.x,
-                    "y": g.pose.orientation.y,
-                    "z": g.pose.orientation.z,
-                    "w": g.pose.orientation.w,
-                },
+                **_grasp_dict(g),
                 "width_m": g.width_m,
                 "score": g.score,
             },
@@ -367,6 +386,41 @@ class ClutterRunner:
         # The object a failure happened on: the one held or touched, else the one hit.
         hit = out.collided_with if out.collided_with.startswith("object ") else None
         return rec, (out.object_name or hit, cause)
+
+
+def first_untried(
+    plans, failed: list[tuple[np.ndarray, np.ndarray]], distance_m: float, angle_rad: float
+) -> int:
+    """Index of the best plan (GraspPlan messages, best first) whose grasp is not within
+    distance_m and angle_rad of approach of a grasp that failed (position, approach); 0 when
+    every plan is, so that the attempt is still made, or when distance_m is 0."""
+    if not failed or distance_m <= 0.0:
+        return 0
+    pos = np.array([f[0] for f in failed])
+    app = np.array([f[1] for f in failed])
+    cos_limit = np.cos(angle_rad)
+    for i, p in enumerate(plans):
+        q, a = _position_approach(_grasp_dict(p.grasp))
+        near = (np.linalg.norm(pos - q, axis=1) <= distance_m) & (app @ a >= cos_limit)
+        if not near.any():
+            return i
+    return 0
+
+
+def _grasp_dict(g) -> dict:
+    o = g.pose.orientation
+    return {
+        "position": [g.pose.position.x, g.pose.position.y, g.pose.position.z],
+        "quaternion": {"x": o.x, "y": o.y, "z": o.z, "w": o.w},
+    }
+
+
+def _position_approach(grasp: dict) -> tuple[np.ndarray, np.ndarray]:
+    """A recorded grasp's position and approach (its frame's x axis, GPD's convention)."""
+    q = grasp["quaternion"]
+    x, y, z, w = q["x"], q["y"], q["z"], q["w"]
+    approach = np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
+    return np.asarray(grasp["position"], dtype=np.float64), approach
 
 
 def summarize(records: list[dict]) -> dict:
