@@ -37,6 +37,7 @@ from graspd.client import DetectionClient, PlannerClient, RobotClient
 from graspd.v1 import detection_pb2, planning_pb2, robot_pb2
 from services.common.errors import InvalidArgumentError
 from services.common.files import write_atomic
+from services.common.transforms import rotations_from_quaternions
 
 log = logging.getLogger("graspd.clutter")
 
@@ -94,7 +95,7 @@ class ClutterConfig:
     # already failed in this round is passed over for the next best (0: never): a collision
     # before closing leaves the scene as it was, the same cloud gives the same grasps, and
     # with the score in the utility the same plan came first again until the round ended on
-    # "the same failure 3 times" (seed 1 passive: 7 of 15 rounds, 3 with identical grasps).
+    # "the same failure 3 times" (seed 1 passive: 6 of 15 rounds, 2 with the same grasp).
     avoid_failed_m: float = 0.02
     avoid_failed_rad: float = 0.35
     same_failure_limit: int = 3
@@ -418,9 +419,8 @@ def _grasp_dict(g) -> dict:
 def _position_approach(grasp: dict) -> tuple[np.ndarray, np.ndarray]:
     """A recorded grasp's position and approach (its frame's x axis, GPD's convention)."""
     q = grasp["quaternion"]
-    x, y, z, w = q["x"], q["y"], q["z"], q["w"]
-    approach = np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
-    return np.asarray(grasp["position"], dtype=np.float64), approach
+    rot = rotations_from_quaternions(np.array([q["x"], q["y"], q["z"], q["w"]]))[0]
+    return np.asarray(grasp["position"], dtype=np.float64), rot[:, 0]
 
 
 def summarize(records: list[dict]) -> dict:
