@@ -442,6 +442,23 @@ def _scan_arguments(p: argparse.ArgumentParser) -> None:
     add_viewpoint_argument(p)
 
 
+def _add_retry_options(p: argparse.ArgumentParser) -> None:
+    """What the runner does after a failed attempt (the demo and the benchmark share them)."""
+    p.add_argument(
+        "--retry-sample-factor",
+        type=int,
+        default=1,
+        help="after an attempt with no feasible plan, sample this many times more (1: never)",
+    )
+    p.add_argument(
+        "--avoid-failed-m",
+        type=float,
+        default=0.02,
+        help="pass over plans this close (and within 20 degrees) to a grasp that failed in the "
+        "round (0: never)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="graspd", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -456,19 +473,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=0)
     demo.add_argument("--num-samples", type=int, default=500)
     demo.add_argument("--max-attempts", type=int, default=30, help="bound on attempts per round")
-    demo.add_argument(
-        "--retry-sample-factor",
-        type=int,
-        default=1,
-        help="after an attempt with no feasible plan, sample this many times more (1: never)",
-    )
-    demo.add_argument(
-        "--avoid-failed-m",
-        type=float,
-        default=0.02,
-        help="pass over plans this close (and within 20 degrees) to a grasp that failed in the "
-        "round (0: never)",
-    )
+    _add_retry_options(demo)
     demo.add_argument("--out", default="runs/demo", help="results, summary, PNGs and logs")
     demo.set_defaults(fn=cmd_demo)
 
@@ -489,19 +494,7 @@ def build_parser() -> argparse.ArgumentParser:
     clutter.add_argument("--out", required=True, help="results.jsonl, summary.json/png (resumes)")
     clutter.add_argument("--num-samples", type=int, default=500)
     clutter.add_argument("--max-attempts", type=int, default=30, help="bound on attempts per round")
-    clutter.add_argument(
-        "--retry-sample-factor",
-        type=int,
-        default=1,
-        help="after an attempt with no feasible plan, sample this many times more (1: never)",
-    )
-    clutter.add_argument(
-        "--avoid-failed-m",
-        type=float,
-        default=0.02,
-        help="pass over plans this close (and within 20 degrees) to a grasp that failed in the "
-        "round (0: never)",
-    )
+    _add_retry_options(clutter)
     clutter.add_argument("--detection", default="127.0.0.1:50051")
     clutter.add_argument("--planner", default="127.0.0.1:50052")
     clutter.add_argument("--robot", default="127.0.0.1:50053")
