@@ -120,3 +120,35 @@ def test_a_lower_across_leg_is_tried_before_the_joint_space_fallback(sim):
     pre_z = sim.kinematics.forward(ELBOW_LIMITED_PRE)[0][2]
     assert min(heights) >= pre_z - 0.002
     assert transit_z - max(control.transit_lower_by) - rim >= 0.05
+
+
+# The pre-grasp of the best plan on active scene 1025 (14 December), over the tray's far side:
+# the arm reaches out and its shoulder (right_s1, 50 N m) carries most of its 20 kg.
+FAR_SIDE_PRE = np.array([0.72, -0.28, 0.23, 0.76, -0.32, 1.51, -0.36])
+
+
+def _largest_tracking_error(sim, q_goal, compensate: bool) -> float:
+    """Farthest the hand gets from where the commanded joints put it, on the transit from
+    home to ``q_goal`` in an empty tray (m)."""
+    sim.reset_scene(0, object_names=[])
+    ctl = sim.controller  # a new one with every scene
+    assert ctl.gravity == pytest.approx(sim.settings.physics.gravity_mps2)
+    if not compensate:
+        ctl.gravity = 0.0
+    robot = sim.world.robot
+    errors = []
+
+    def monitor():
+        actual = robot.link_pose(robot.gripper_link)[0]
+        errors.append(float(np.linalg.norm(actual - sim.kinematics.forward(ctl.target)[0])))
+
+    transit_z = sim.settings.layout.tray_floor_top_z + sim.settings.control.transit_height
+    ctl.transit(q_goal, transit_z, monitor=monitor)
+    return max(errors)
+
+
+def test_the_hand_follows_its_path_out_over_the_far_side_with_gravity_compensated(sim):
+    assert _largest_tracking_error(sim, FAR_SIDE_PRE, compensate=True) < 0.01
+    # Without compensation the shoulder saturates and the hand sags far below its path
+    # (measured: 3.7 mm with it, 19 cm without, where the fingers hit a banana on the way down).
+    assert _largest_tracking_error(sim, FAR_SIDE_PRE, compensate=False) > 0.05

@@ -69,10 +69,12 @@ class Baxter:
         self.link_index: dict[str, int] = {}
         arm_info: dict[str, tuple] = {}
         self.movable: list[int] = []  # every non-fixed joint, the order IK answers in
+        parent: dict[int, int] = {}
         for j in range(pb.getNumJoints(self.body, physicsClientId=client)):
             info = pb.getJointInfo(self.body, j, physicsClientId=client)
             name = info[1].decode()
             self.joint_index[name] = j
+            parent[j] = info[16]
             self.link_index[info[12].decode()] = j
             if info[2] != pb.JOINT_FIXED:
                 self.movable.append(j)
@@ -86,6 +88,13 @@ class Baxter:
         self.pads = [self.link_index[n] for n in PAD_LINKS]
         self.gripper_link = self.link_index[GRIPPER_LINK]
         self.camera_link = self.link_index[WRIST_CAMERA_LINK]
+        # Links the right arm's motors carry (right_s0's link and everything beyond it) and
+        # their masses (kg), for compensate_gravity.
+        s0 = self.joint_index[ARM_JOINTS[0]]
+        self.arm_links = [j for j in parent if _descends_from(j, s0, parent)]
+        self.arm_link_masses = np.array(
+            [pb.getDynamicsInfo(self.body, j, physicsClientId=client)[0] for j in self.arm_links]
+        )
         # Links of the right hand: everything from the wrist out (for the collision check).
         self.hand_links = {
             self.link_index[n]
@@ -149,6 +158,26 @@ class Baxter:
             physicsClientId=self.client,
         )
 
+    def compensate_gravity(self, gravity_mps2: float) -> None:
+        """Hold the right arm's links up against their weight for the next simulation step (a
+        force at each link's centre of mass; pybullet clears applied forces after every step).
+
+        Baxter's joint controller adds gravity-compensation torques to every command (the SDK
+        publishes them as ``gravity_compensation_torques``), so its 50 / 15 N m efforts are left
+        for motion. Without them the shoulder (s1) saturates at 50 N m holding the arm out over
+        the tray (48 N m at home): measured on active seeds 1013 and 1025, the hand sagged
+        12-23 cm below its transit path and the fingers hit the pile on the way down."""
+        states = pb.getLinkStates(self.body, self.arm_links, physicsClientId=self.client)
+        for link, state, mass in zip(self.arm_links, states, self.arm_link_masses, strict=True):
+            pb.applyExternalForce(
+                self.body,
+                link,
+                [0.0, 0.0, float(mass) * gravity_mps2],
+                state[0],
+                pb.WORLD_FRAME,
+                physicsClientId=self.client,
+            )
+
     def command_fingers(self, opening: float, force: float, speed: float) -> None:
         """``opening`` 0 (closed) .. 1 (open); each finger under a force limit and a speed cap."""
         for j, full in zip(self.fingers, FINGER_OPEN, strict=True):
@@ -166,6 +195,14 @@ class Baxter:
 # GPD's hand: fingertips ``hand_depth`` (6 cm) ahead of the hand base along the approach. The
 # pads' tips are 3.5 mm beyond the ``right_gripper`` link origin along its z.
 PAD_TIP_BEYOND_LINK = 0.0035
+
+
+def _descends_from(link: int, ancestor: int, parent: dict[int, int]) -> bool:
+    while link >= 0:
+        if link == ancestor:
+            return True
+        link = parent[link]
+    return False
 
 
 def gripper_link_pose_from_hand(

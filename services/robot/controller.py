@@ -1,10 +1,13 @@
 """Executing a grasp plan on the simulated Baxter, and judging the outcome from physics.
 
 Motion: joint-space moves streamed to pybullet's position controllers every step (gains 0.2 /
-1.0, forces at the URDF efforts; shared/docs/SIMULATION.md measured under 0.1 mm of tracking
-error), on a cubic (smoothstep) profile timed so that no joint exceeds its URDF velocity
-limit; the approach and the lift are further slowed to a Cartesian speed cap (0.10 and
-0.15 m/s at the gripper) because a hand arriving at 1.5 rad/s per joint knocks a pile apart.
+1.0, forces at the URDF efforts, the arm's weight compensated as Baxter's own controller does:
+Baxter.compensate_gravity; shared/docs/SIMULATION.md measured under 0.1 mm of tracking error
+near home, but without compensation the 50 N m shoulder saturated out over the tray's far
+side and the hand sagged up to 19 cm below its path), on a cubic (smoothstep) profile timed
+so that no joint exceeds its URDF velocity limit; the approach and the lift are further
+slowed to a Cartesian speed cap (0.10 and 0.15 m/s at the gripper) because a hand arriving at
+1.5 rad/s per joint knocks a pile apart.
 The fingers close under position control with a 10 N force limit at 0.05 m/s. Between home
 and a plan's pre-grasp (and back to the bin with the object) the hand travels up, across at
 home's height and down along the approach line (transit.py), not on a joint-space arc: such
@@ -87,6 +90,7 @@ class ArmController:
         self.kin = kinematics
         self.control = control
         self.dt = physics.time_step_s
+        self.gravity = physics.gravity_mps2 if control.gravity_compensation else 0.0
         self.target = robot.arm_positions()
         self.transit_fallbacks = 0  # transits that found no up-across-down path
 
@@ -95,11 +99,16 @@ class ArmController:
         c = self.control
         self.robot.command_arm(self.target, np.zeros(7), c.arm_position_gain, c.arm_velocity_gain)
 
+    def _step(self) -> None:
+        if self.gravity:
+            self.robot.compensate_gravity(self.gravity)
+        pb.stepSimulation(physicsClientId=self.client)
+
     def step(self, seconds: float, monitor=None) -> tuple[float, object]:
         """Step ``seconds`` holding the current targets; stops early when ``monitor`` answers."""
         n = max(1, round(seconds / self.dt))
         for i in range(n):
-            pb.stepSimulation(physicsClientId=self.client)
+            self._step()
             if monitor is not None:
                 hit = monitor()
                 if hit is not None:
@@ -146,7 +155,7 @@ class ArmController:
         c = self.control
         self.target = target
         self.robot.command_arm(target, qd, c.arm_position_gain, c.arm_velocity_gain)
-        pb.stepSimulation(physicsClientId=self.client)
+        self._step()
         if monitor is not None:
             hit = monitor()
             if hit is not None:

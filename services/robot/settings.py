@@ -114,6 +114,9 @@ class ControlSettings:
     arm_position_gain: float = 0.2
     arm_velocity_gain: float = 1.0
     joint_speed_fraction: float = 1.0  # of the URDF velocity limits, for free-space moves
+    # The arm's links held up against their weight at every step, as Baxter's controller does
+    # (Baxter.compensate_gravity): without it s1 saturates and the hand sags off its path.
+    gravity_compensation: bool = True
     approach_speed: float = 0.10  # m/s, Cartesian cap for pre-grasp -> grasp and the lift
     lift_speed: float = 0.15
     settle_tolerance_rad: float = 0.002  # joint error at which a move counts as arrived
