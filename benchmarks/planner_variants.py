@@ -12,9 +12,10 @@ Variants (PlannerParams): default; floor_points_kept (the tray's own points kept
 obstacles); fixed_pads (pads at the closing region's middle); paper_2cm_cubes (the paper's
 obstacle cubes instead of the default 1 cm); open_fingers_only (the closing fingers not
 checked against the table and tray: seeds 20-31, execute 2, 155 plans and 18 of 24 held,
-against 153 and the same 18 of 24); score_2 ... score_20 (the utility's score weight, default
-5, at 2, 10 or 20; score_0 without it: seeds 20-51, execute 2, 44 of 62 held without the
-term, 47, 50, 49 and 48 of 62 at 2, 5, 10 and 20).
+against 153 and the same 18 of 24); no_taper (the taper check off: seeds 20-51, execute 2,
+539 plans and 48 of 64 held, against 432 and 49 of 63 with it); score_2 ... score_20 (the
+utility's score weight, default 5, at 2, 10 or 20; score_0 without it: seeds 20-51, execute
+2, 44 of 62 held without the term, 47, 50, 49 and 48 of 62 at 2, 5, 10 and 20).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ VARIANTS = {
     "fixed_pads": PlannerParams(fit_pads=False),
     "paper_2cm_cubes": PlannerParams(voxel_size=0.02),
     "open_fingers_only": PlannerParams(check_closing=False),
+    "no_taper": PlannerParams(check_taper=False),
     "score_0": PlannerParams(utility=UtilityWeights(score=0.0)),
     "score_2": PlannerParams(utility=UtilityWeights(score=2.0)),
     "score_10": PlannerParams(utility=UtilityWeights(score=10.0)),

@@ -351,8 +351,12 @@ def test_the_tray_floors_own_points_are_not_obstacles():
     cloud = np.concatenate([block_pts, floor])
     params = PlannerParams(voxel_size=0.02, fit_pads=False)
     assert len(plan_grasps(grasps, cloud, Q_NOW, params).plans) == 1
+    # (the taper check off: the kept floor points past the pads' ends would prune it for width)
     kept = PlannerParams(
-        voxel_size=0.02, fit_pads=False, scene=SceneParams(surface_points_band=0.0)
+        voxel_size=0.02,
+        fit_pads=False,
+        check_taper=False,
+        scene=SceneParams(surface_points_band=0.0),
     )
     assert plan_grasps(grasps, cloud, Q_NOW, kept).pruned["collision"] == 1
 
@@ -402,3 +406,61 @@ def test_fingers_closing_onto_the_tray_wall_are_a_collision():
     # 6.6 cm wide: the +x pad stops 3.3 cm out, beyond the wall's face (2 mm clear)
     wide = top_down(centre, width=0.066, binormal=across)
     assert len(plan_grasps(wide, np.zeros((0, 3)), Q_NOW, fixed).plans) == 1
+
+
+def sphere_cloud(centre, radius, lowest=-0.5, count=4000) -> np.ndarray:
+    """Points on a sphere's surface (Fibonacci lattice), those above ``lowest`` x radius from
+    its centre: what sensors looking down at a ball in a pile see of it."""
+    i = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * i / count
+    phi = np.pi * (1.0 + 5**0.5) * i
+    r = np.sqrt(1.0 - z**2)
+    unit = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+    return np.asarray(centre) + radius * unit[z >= lowest]
+
+
+def test_pads_ending_above_a_balls_widest_section_are_pruned_for_width():
+    """A 5.7 cm ball (the racquetball of passive scene 1003), GPD's hand base 6.3 cm above its
+    centre: pads 3 cm deep end 1.45 cm above the centre, on the cap, which is 8 mm wider below
+    them; pads moved down to GPD's fingertips close on the equator."""
+    from scipy.spatial import cKDTree
+
+    from services.planner import gripper
+
+    centre = np.array([0.6, -0.35, -0.15])
+    r = 0.0285
+    cloud = sphere_cloud(centre, r)
+    grasps = top_down(centre + np.array([0.0, 0.0, 0.063 - 0.03]), width=2 * r)
+    tree = cKDTree(cloud)
+    depths = np.array([0.03, gripper.DEEPEST_PAD_DEPTH])
+    taper = gripper.taper_past_pads(
+        np.repeat(grasps.positions, 2, 0),
+        np.repeat(grasps.rotations, 2, 0),
+        depths,
+        cloud,
+        tree,
+        0.035,
+    )
+    expected = 2 * r - 2 * np.sqrt(r**2 - (0.063 - 0.03 - 0.0185) ** 2)  # 8.0 mm
+    assert taper[0] == pytest.approx(expected, abs=0.001)
+    assert taper[1] == 0.0  # nothing lies past pads that end at GPD's fingertips
+    # a box is as wide past the pads as within them
+    box = block(centre, (0.03, 0.05, 0.06), step=0.002)
+    flat = gripper.taper_past_pads(
+        grasps.positions, grasps.rotations, depths[:1], box, cKDTree(box), 0.035
+    )
+    assert flat[0] == pytest.approx(0.0, abs=1e-9)
+
+    fixed = PlannerParams(fit_pads=False)
+    pruned = plan_grasps(grasps, cloud, Q_NOW, fixed)
+    assert pruned.plans == [] and pruned.pruned["width"] == 1
+    assert (
+        len(
+            plan_grasps(
+                grasps, cloud, Q_NOW, PlannerParams(fit_pads=False, check_taper=False)
+            ).plans
+        )
+        == 1
+    )
+    fitted = plan_grasps(grasps, cloud, Q_NOW).plans
+    assert len(fitted) == 1 and fitted[0].pad_depth > 0.04

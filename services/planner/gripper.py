@@ -149,6 +149,54 @@ def pad_spans(
     return _spans_at(owner, local, np.zeros(len(pos)), len(pos), half_gap)
 
 
+def taper_past_pads(
+    grasp_positions: np.ndarray,
+    grasp_rotations: np.ndarray,
+    pad_depths: np.ndarray,
+    cloud_points: np.ndarray,
+    cloud_tree,
+    half_gap: float,
+) -> np.ndarray:
+    """(N,) how much wider across (along the binormal) the cloud points between the fingers are
+    past the pads' ends, out to GPD's fingertips, than within the pads' footprint (m; 0 where
+    nothing lies past the ends or the pads reach GPD's fingertips).
+
+    Why: pads that stop above an object's widest section close on a tapering top, a ball's or
+    a lying can's cap, and squeeze the object out past their ends. Measured on passive scene
+    1003: the best plan's pads (a fallback 3 cm deep, the fitted 4.7 cm collided) ended 1.45 cm
+    above a racquetball's centre, touched it 25 and 37 degrees above its equator and lost it in
+    the lift; 8 mm wider below the pads than within them.
+    """
+    pos = np.asarray(grasp_positions, dtype=np.float64).reshape(-1, 3)
+    rot = np.asarray(grasp_rotations, dtype=np.float64).reshape(-1, 3, 3)
+    depth = np.asarray(pad_depths, dtype=np.float64).reshape(-1)
+    n = len(pos)
+    if cloud_tree is None or n == 0:
+        return np.zeros(n)
+    # one ball per grasp around the stretch from the pads' top to GPD's fingertips
+    top = depth - 0.5 * PAD_LENGTH
+    bottom = np.maximum(depth + 0.5 * PAD_LENGTH, GPD_HAND_DEPTH)
+    middle = 0.5 * (top + bottom)
+    half = float(np.max(0.5 * (bottom - top)))
+    radius = float(np.sqrt(half**2 + half_gap**2 + PAD_RADIUS**2))
+    owner, local = _pairs_near(
+        pos + middle[:, None] * rot[:, :, 0], rot, cloud_points, cloud_tree, radius
+    )
+    x = local[:, 0] + middle[owner]  # from the hand base
+    near = (np.abs(local[:, 1]) <= half_gap) & (np.abs(local[:, 2]) <= PAD_RADIUS)
+    within = near & (np.abs(x - depth[owner]) <= 0.5 * PAD_LENGTH)
+    past = near & (x > depth[owner] + 0.5 * PAD_LENGTH) & (x <= GPD_HAND_DEPTH)
+
+    def span(mask):
+        hi, lo = np.full(n, -np.inf), np.full(n, np.inf)
+        np.maximum.at(hi, owner[mask], local[mask, 1])
+        np.minimum.at(lo, owner[mask], local[mask, 1])
+        return np.where(np.isfinite(hi), hi - lo, 0.0)
+
+    beyond = span(past)
+    return np.where(beyond > 0.0, np.maximum(beyond - span(within), 0.0), 0.0)
+
+
 def tool_rotations(grasp_rotations: np.ndarray) -> np.ndarray:
     """(N, 3, 3) GPD hand rotations [a, b, c] -> right_gripper rotations [-c, b, a]."""
     r = np.asarray(grasp_rotations, dtype=np.float64)

@@ -152,6 +152,14 @@ class PlannerParams:
     # closed on nothing or slipped; every banana grasp that held spanned 3.3 cm or more.
     check_pad_width: bool = True
     pad_width_tolerance: float = 0.004
+    # And an entry whose object is wider past the pads' ends (out to GPD's fingertips) than
+    # within them by more than max_taper (gripper.taper_past_pads) is pruned for width: its
+    # pads would close on a tapering top (a ball's cap) and squeeze the object out. Measured on
+    # the 5 mm cell means the pad fit uses: the racquetball of passive scene 1003, its pads
+    # ending 1.45 cm above its centre (8 mm of true taper), measured 2.7 mm: the cells on a
+    # curved cap lie inside it and the capture misses its flanks.
+    check_taper: bool = True
+    max_taper: float = 0.002
     # Paper: "prune grasps that are very close to the joint limits". 0.05 rad (2.9 degrees)
     # on every joint of the grasp configuration.
     joint_limit_margin: float = 0.05
@@ -208,6 +216,7 @@ class PlannerParams:
             "average_distance",
             "average_angle",
             "pad_width_tolerance",
+            "max_taper",
         ):
             _non_negative(getattr(self, name), name)
         for name in ("min_width", "max_width", "voxel_size", "approach_step", "max_joint_step"):

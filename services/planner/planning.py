@@ -8,8 +8,10 @@ plan_grasps follows the paper's section V-D, batched over all grasps:
    at params.pad_depth_steps depths from there back to params.pad_depth, and keeps the first
    that passes. An entry (grasp at one pad depth) whose pads would span less of the cloud than
    min_width (less a tolerance) is pruned for width too (gripper.pad_spans,
-   params.check_pad_width). The cloud's points within scene.surface_points_band of the table
-   and tray are dropped first: those boxes model them.
+   params.check_pad_width), and so is one whose object is wider past the pads' ends than
+   within them by more than params.max_taper (gripper.taper_past_pads: the pads would close
+   on a tapering top and squeeze it out; params.check_taper). The cloud's points within
+   scene.surface_points_band of the table and tray are dropped first: those boxes model them.
 2. IK: every grasp's gripper target (gripper.py) is solved for all solutions on the free-joint
    grid (ik.py), plus each solution's twin with right_w2 turned by pi (the gripper's half-turn
    symmetry); grasps without one are pruned ("no_ik").
@@ -686,7 +688,7 @@ class Planner:
         # 5 mm cell means: a ninth of the points of a 2-sensor capture; a cell's mean lies on a
         # flat face through it, so depths and spans move by less than the cell
         fit_cloud, fit_tree = cloud[:0], None
-        if (params.fit_pads or params.check_pad_width) and len(cloud):
+        if (params.fit_pads or params.check_pad_width or params.check_taper) and len(cloud):
             fit_cloud = voxel_means(cloud, PAD_FIT_CELL)[0]
             fit_tree = cKDTree(fit_cloud)
         if params.fit_pads and fit_tree is not None:
@@ -711,8 +713,10 @@ class Planner:
         region_lo, region_hi = gripper.closing_region(
             self.dims.open_gap, 0.5 * params.voxel_size, self.dims.palm_z
         )
-        # what the pads will touch must be at least min_width across (gripper.pad_spans)
+        # what the pads will touch must be at least min_width across (gripper.pad_spans), and
+        # not narrower than what lies past their ends (gripper.taper_past_pads)
         span_tree = fit_tree if params.check_pad_width else None
+        taper_tree = fit_tree if params.check_taper else None
         call = _Call(
             ik,
             q_ref,
@@ -754,6 +758,18 @@ class Planner:
                 )
                 narrow = spans < params.min_width - params.pad_width_tolerance
                 seconds["pad_width"] = seconds.get("pad_width", 0.0) + time.perf_counter() - t
+            if taper_tree is not None:
+                t = time.perf_counter()
+                taper = gripper.taper_past_pads(
+                    grasps.positions[gi[pending]],
+                    g_rot,
+                    d,
+                    fit_cloud,
+                    taper_tree,
+                    0.5 * self.dims.open_gap,
+                )
+                narrow |= taper > params.max_taper
+                seconds["taper"] = seconds.get("taper", 0.0) + time.perf_counter() - t
             levels.append(
                 (
                     pending,
