@@ -165,7 +165,8 @@ def taper_past_pads(
     a lying can's cap, and squeeze the object out past their ends. Measured on passive scene
     1003: the best plan's pads (a fallback 3 cm deep, the fitted 4.7 cm collided) ended 1.45 cm
     above a racquetball's centre, touched it 25 and 37 degrees above its equator and lost it in
-    the lift; 8 mm wider below the pads than within them.
+    the lift. The ball is 8 mm wider below those pads than within them; its capture's 5 mm cell
+    means measure 2.7 mm (they lie inside a curved surface, and the flanks are half seen).
     """
     pos = np.asarray(grasp_positions, dtype=np.float64).reshape(-1, 3)
     rot = np.asarray(grasp_rotations, dtype=np.float64).reshape(-1, 3, 3)
