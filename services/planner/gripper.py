@@ -64,7 +64,12 @@ def _spans_at(owner, local, depth_offset, count, half_gap) -> np.ndarray:
         & (np.abs(local[:, 1]) <= half_gap)
         & (np.abs(local[:, 2]) <= PAD_RADIUS)
     )
-    y, who = local[inside, 1], owner[inside]
+    return _span_across(owner, local, inside, count)
+
+
+def _span_across(owner, local, mask, count) -> np.ndarray:
+    """(count,) extent along the binormal of the pairs in ``mask``, per grasp; 0 for none."""
+    y, who = local[mask, 1], owner[mask]
     hi, lo = np.full(count, -np.inf), np.full(count, np.inf)
     np.maximum.at(hi, who, y)
     np.minimum.at(lo, who, y)
@@ -187,15 +192,9 @@ def taper_past_pads(
     near = (np.abs(local[:, 1]) <= half_gap) & (np.abs(local[:, 2]) <= PAD_RADIUS)
     within = near & (np.abs(x - depth[owner]) <= 0.5 * PAD_LENGTH)
     past = near & (x > depth[owner] + 0.5 * PAD_LENGTH) & (x <= GPD_HAND_DEPTH)
-
-    def span(mask):
-        hi, lo = np.full(n, -np.inf), np.full(n, np.inf)
-        np.maximum.at(hi, owner[mask], local[mask, 1])
-        np.minimum.at(lo, owner[mask], local[mask, 1])
-        return np.where(np.isfinite(hi), hi - lo, 0.0)
-
-    beyond = span(past)
-    return np.where(beyond > 0.0, np.maximum(beyond - span(within), 0.0), 0.0)
+    beyond = _span_across(owner, local, past, n)
+    inner = _span_across(owner, local, within, n)
+    return np.where(beyond > 0.0, np.maximum(beyond - inner, 0.0), 0.0)
 
 
 def tool_rotations(grasp_rotations: np.ndarray) -> np.ndarray:
