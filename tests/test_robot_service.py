@@ -125,3 +125,36 @@ def test_unknown_object_name_and_mode(served):
             robot._call("Capture", req, robot_pb2.CaptureResponse)
         assert info.value.field == "mode"
         core.session.last_used = -1e9
+
+
+def test_the_clutter_runner_waits_out_a_call_its_killed_predecessor_left_running(served, tmp_path):
+    # A SIGKILLed runner's last Execute goes on running on the robot; the restarted runner's
+    # ResetScene found it busy and the run failed (seen in CI). It must wait for it instead.
+    import threading
+    import time
+
+    from graspd.clutter import ClutterConfig, ClutterRunner
+
+    srv, core = served
+    core.session.last_used = -1e9
+    cfg = ClutterConfig(
+        scenario="passive", rounds=1, seed=0, out=str(tmp_path), robot=srv.grpc_address
+    )
+    runner = ClutterRunner(cfg)
+    try:
+        assert core.changing.acquire(blocking=False)  # the predecessor's call, in flight
+        threading.Timer(1.5, core.changing.release).start()
+        t0 = time.monotonic()
+        reset = runner._retry("robot", runner.robot.reset, 5, robot_state_lost_ok=True)
+        assert time.monotonic() - t0 >= 1.4 and reset.session_id
+        assert not runner._robot_interrupted  # the scene was never lost
+        # Other refusals still fail at once.
+        with pytest.raises(GraspdError) as info:
+            runner._retry("robot", runner.robot.execute, planning_pb2.GraspPlan())
+        assert info.value.code == "INVALID_ARGUMENT"
+        with pytest.raises(GraspdError) as info:
+            runner.robot.capture("no-such-mode")
+        assert info.value.code == "INVALID_ARGUMENT" and info.value.field == "mode"
+    finally:
+        runner.close()
+        core.session.last_used = -1e9

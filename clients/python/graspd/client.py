@@ -187,6 +187,11 @@ class RobotClient(ServiceClient):
 
     def capture(self, mode: str = "passive", noise_free: bool = False, timeout_s=None):
         modes = {"passive": robot_pb2.CAPTURE_MODE_PASSIVE, "active": robot_pb2.CAPTURE_MODE_ACTIVE}
+        if mode not in modes:
+            # The same error the service gives, not a KeyError from the lookup.
+            raise GraspdError(
+                "INVALID_ARGUMENT", f"mode must be passive or active, got {mode!r}", "mode"
+            )
         req = robot_pb2.CaptureRequest(
             session_id=self.session_id, mode=modes[mode], noise_free=noise_free
         )

@@ -156,9 +156,10 @@ class ClutterRunner:
             c.close()
 
     def _retry(self, service: str, fn, *args, robot_state_lost_ok: bool = False):
-        """Call fn; while the service is unavailable (down, restarting) say so, wait with
-        exponential backoff and try again, up to ``retry_for_s``. A robot that comes back
-        without our session has lost its scene: RoundInterrupted."""
+        """Call fn; while the service is unavailable (down, restarting) or the robot is busy
+        with an earlier call, say so, wait with exponential backoff and try again, up to
+        ``retry_for_s``. A robot that comes back without our session has lost its scene:
+        RoundInterrupted."""
         from graspd.rpc import GraspdError
 
         delay, waited = 0.5, 0.0
@@ -173,14 +174,22 @@ class ClutterRunner:
                 ):
                     # A restarted robot knows neither our session nor our scene.
                     raise RoundInterrupted(f"robot came back without the scene: {exc}") from exc
-                if exc.code not in RETRYABLE or waited >= self.config.retry_for_s:
+                # A runner killed mid-call leaves that call running on the robot (an Execute
+                # takes seconds): its successor, with the same session, waits for it to end.
+                busy = (
+                    service == "robot"
+                    and exc.code == "FAILED_PRECONDITION"
+                    and "busy with another call" in exc.message
+                )
+                if not (busy or exc.code in RETRYABLE) or waited >= self.config.retry_for_s:
                     raise
-                log.warning("%s service unavailable (%s); retrying in %.1f s", service, exc, delay)
-                print(f"{service} service unavailable; retrying in {delay:.1f} s", flush=True)
+                what = "busy" if busy else "unavailable"
+                log.warning("%s service %s (%s); retrying in %.1f s", service, what, exc, delay)
+                print(f"{service} service {what}; retrying in {delay:.1f} s", flush=True)
                 time.sleep(delay)
                 waited += delay
                 delay = min(2 * delay, 8.0)
-                if service == "robot" and not robot_state_lost_ok:
+                if service == "robot" and not robot_state_lost_ok and not busy:
                     # Whatever the robot was doing, its scene may be gone once it is back.
                     self._robot_interrupted = True
 
