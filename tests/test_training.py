@@ -2,6 +2,7 @@
 
 import json
 
+import h5py
 import numpy as np
 import pytest
 import trimesh
@@ -78,6 +79,17 @@ def test_generation_counts_skips_and_splits_by_view(tiny_dataset):
     assert data.labels.mean() == pytest.approx(0.5)  # balanced per view
     assert load_split(out, None, "kappler").images.shape[1] == 3
     assert load_split(out, None, "3").images.shape[1] == 3
+    # Read into one array in shard order: the same examples as each shard holds.
+    three, at = load_split(out, None, "3"), 0
+    for path in sorted(out.glob("*.h5")):
+        with h5py.File(path, "r") as f:
+            n, name = len(f["labels"]), json.loads(f.attrs["summary"])["object"]
+            assert (data.images[at : at + n] == f["images"][...]).all()
+            assert (three.images[at : at + n] == f["images"][...][:, 12:]).all()
+            assert (data.labels[at : at + n] == f["labels"][...]).all()
+            assert set(data.objects[at : at + n]) <= {name}
+            at += n
+    assert at == len(data.labels)
     assert json.loads((out / "manifest.json").read_text()) == manifest
 
 

@@ -285,23 +285,40 @@ def channel_selection(channels: str) -> tuple[str, list[int] | None]:
 def load_split(
     data_dir: str | Path, split: str | None, channels: str = "15", objects: set[str] | None = None
 ) -> LoadedData:
-    """All examples of one split ("train", "test" or None for both) in memory."""
+    """All examples of one split ("train", "test" or None for both) in memory.
+
+    The images are read straight into one preallocated array: concatenating per-shard parts
+    held every image twice, and the 80-view training split (254k 15-channel examples,
+    13.7 GB) was killed for memory on a 24 GB machine."""
     key, sel = channel_selection(channels)
-    parts: dict[str, list] = {k: [] for k in ("images", "labels", "objects", "categories", "views")}
+    shards: list[tuple[Path, dict, int]] = []
     for path in sorted(Path(data_dir).glob("*.h5")):
         with h5py.File(path, "r") as f:
             s = json.loads(f.attrs["summary"])
             if (split and s["split"] != split) or (objects and s["object"] not in objects):
                 continue
             n = len(f["labels"])
-            if n == 0:
-                continue
-            imgs = f[key][...]
-            parts["images"].append(imgs if sel is None else imgs[:, sel])
-            parts["labels"].append(f["labels"][...].astype(np.int64))
-            parts["objects"].append(np.full(n, s["object"], dtype=object))
-            parts["categories"].append(np.full(n, s["category"], dtype=object))
-            parts["views"].append(np.full(n, s["view"]))
-    if not parts["labels"]:
+            if n:
+                shards.append((path, s, n))
+                shape = f[key].shape[1:]
+    if not shards:
         raise FileNotFoundError(f"no examples for split {split!r} in {data_dir}")
-    return LoadedData(*(np.concatenate(parts[k]) for k in parts))
+    total = sum(n for _, _, n in shards)
+    images = np.empty((total, *(shape if sel is None else (len(sel), *shape[1:]))), np.uint8)
+    labels = np.empty(total, np.int64)
+    names = np.empty(total, dtype=object)
+    categories = np.empty(total, dtype=object)
+    views = np.empty(total, np.int64)
+    at = 0
+    for path, s, n in shards:
+        with h5py.File(path, "r") as f:
+            if sel is None:
+                f[key].read_direct(images, dest_sel=np.s_[at : at + n])
+            else:
+                images[at : at + n] = f[key][...][:, sel]
+            labels[at : at + n] = f["labels"][...]
+        names[at : at + n] = s["object"]
+        categories[at : at + n] = s["category"]
+        views[at : at + n] = s["view"]
+        at += n
+    return LoadedData(images, labels, names, categories, views)
