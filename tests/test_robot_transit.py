@@ -152,3 +152,49 @@ def test_the_hand_follows_its_path_out_over_the_far_side_with_gravity_compensate
     # Without compensation the shoulder saturates and the hand sags far below its path
     # (measured: 3.7 mm with it, 19 cm without, where the fingers hit a banana on the way down).
     assert _largest_tracking_error(sim, FAR_SIDE_PRE, compensate=False) > 0.05
+
+
+def test_a_path_is_cut_into_legs_where_it_turns():
+    from services.robot.controller import _legs
+
+    up = [[0.0, 0.0, z] for z in (0.0, 0.01, 0.02)]
+    across = [[x, 0.0, 0.02] for x in (0.01, 0.02, 0.03, 0.03 + 1e-6)]  # a tiny last step
+    down = [[0.03 + 0.01 * s, 0.0, 0.02 - 0.01 * s] for s in (1, 2)]  # a 45-degree turn
+    tips = np.array(up + across + down)
+    legs = _legs(tips, 30.0)
+    assert [(leg.start, leg.stop) for leg in legs] == [(0, 3), (2, 7), (6, 9)]
+    assert [(leg.start, leg.stop) for leg in _legs(tips, 50.0)] == [(0, 3), (2, 9)]
+    assert _legs(tips[:1], 30.0) == []
+
+
+def test_the_hand_carries_its_load_gently_from_the_lift_to_the_bin(sim):
+    # Clamps held after the lift were shaken out where the transit turned from its up leg
+    # into the across leg (one smoothstep over the whole path kept its speed through the
+    # turn; legs timed by speed alone made the 2 cm up leg a 3.4 g jolt). Each leg now
+    # starts and ends at rest, under max_accel.
+    sim.reset_scene(0, object_names=[])
+    ctl = sim.controller
+    robot = sim.world.robot
+    kin = sim.kinematics
+    floor = sim.settings.layout.tray_floor_top_z
+    control = sim.settings.control
+    rot = tilted_rotation(np.array([0.0, 0.0, -1.0]))
+    q_lift, err, _ = kin.inverse(np.array([0.61, -0.31, floor + 0.21]), rot, sim.home)
+    assert err < 0.005
+    ctl.move(q_lift)
+    path = []
+    ctl.transit(
+        sim.home,
+        floor + control.transit_height,
+        monitor=lambda: path.append(robot.link_pose(robot.gripper_link)[0]),
+    )
+    p = np.array(path)
+    accel = np.linalg.norm(np.diff(p, 2, axis=0), axis=1) / ctl.dt**2
+    lay = sim.settings.layout
+    over_tray = p[1:-1, 1] > lay.tray_center_xy[1] - lay.tray_size_xy[1] / 2
+    # Measured: 1.9 m/s^2 at most over the tray (43 before), 5-6 only in the last steps over
+    # the bin, where the arm changes over to home's joints.
+    assert accel[over_tray].max() < 1.1 * control.max_accel
+    assert np.percentile(accel, 95) < 1.1 * control.max_accel
+    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / ctl.dt
+    assert speed.max() < 1.05 * control.transit_speed

@@ -39,9 +39,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 import numpy as np
 import pybullet as pb
+from scipy.interpolate import PchipInterpolator
 
 from services.robot.baxter import Baxter, Kinematics
 from services.robot.scene import SceneObject, body_pose, in_tray, lowest_point_z
@@ -165,14 +167,28 @@ class ArmController:
 
     def move_path(self, path: np.ndarray, cartesian_speed: float, monitor=None):
         """Move the arm through joint waypoints (K, 7), the first being where it is, linearly
-        between them, on one smoothstep over the whole path timed so that no joint exceeds
-        its speed limit and the gripper stays under ``cartesian_speed``; then settle at the
-        last. Returns (simulated seconds, what the monitor found)."""
-        c = self.control
+        between them, then settle at the last. The path is cut into legs where the gripper's
+        direction turns by more than ``corner_deg``; each leg is one smoothstep, timed so that
+        no joint exceeds its speed limit and the gripper stays under ``cartesian_speed``.
+        The gripper's acceleration is capped at ``max_accel`` as well. (One smoothstep over
+        the whole path kept its speed through the turn from the up leg into the across leg:
+        clamps held after the lift were shaken out there.) Returns (simulated seconds, what
+        the monitor found)."""
         path = np.asarray(path, dtype=np.float64)
         path = np.concatenate([self.robot.arm_positions()[None], path[1:]])
-        seg = np.diff(path, axis=0)
         tips = np.array([self.kin.forward(q)[0] for q in path])
+        elapsed = 0.0
+        for leg in _legs(tips, self.control.corner_deg):
+            t, hit = self._smooth_leg(path[leg], tips[leg], cartesian_speed, monitor)
+            elapsed += t
+            if hit is not None:
+                return elapsed, hit
+        t, hit = self.move(path[-1], monitor=monitor)
+        return elapsed + t, hit
+
+    def _smooth_leg(self, path: np.ndarray, tips: np.ndarray, cartesian_speed: float, monitor):
+        c = self.control
+        seg = np.diff(path, axis=0)
         seg_len = np.linalg.norm(np.diff(tips, axis=0), axis=1)
         seg_t = np.maximum(
             np.max(np.abs(seg) / (self.robot.limits.velocity * c.joint_speed_fraction), axis=1),
@@ -180,23 +196,29 @@ class ArmController:
         )
         total = float(seg_t.sum())
         if total <= 0.0:
-            return self.move(path[-1], monitor=monitor)
-        knots = np.concatenate([[0.0], np.cumsum(seg_t)]) / total
+            return 0.0, None
+        # A smoothstep of duration T over a length L peaks at 6 L / T^2 m/s^2: keep it under
+        # max_accel (the leg runs 1.5 x total; timed by speed alone, the 2 cm up leg from a
+        # lift took 0.06 s and peaked at 3.4 g, which shook a 202 g clamp out of the pads).
+        length = float(seg_len.sum())
+        total = max(total, np.sqrt(6.0 * length / c.max_accel) / 1.5)
+        knots = np.concatenate([[0.0], np.cumsum(seg_t)]) / float(seg_t.sum())
+        keep = np.concatenate([[True], np.diff(knots) > 1e-9])
+        # Through the waypoints on a monotone cubic (continuous velocity, no overshoot): a
+        # polyline jolted the hand at every waypoint (3-10 m/s^2 spikes every 8 steps).
+        curve = PchipInterpolator(knots[keep], path[keep], axis=0)
+        slope = curve.derivative()
         n = max(1, int(np.ceil(1.5 * total / self.dt)))
         elapsed = 0.0
         for i in range(1, n + 1):
             tau = i / n
-            u = 3 * tau**2 - 2 * tau**3
+            u = min(3 * tau**2 - 2 * tau**3, 1.0)
             ud = 6 * tau * (1 - tau) / (n * self.dt)
-            k = min(int(np.searchsorted(knots, u, side="right")) - 1, len(seg) - 1)
-            width = max(knots[k + 1] - knots[k], 1e-12)
-            frac = (u - knots[k]) / width
-            hit = self._drive(path[k] + frac * seg[k], ud / width * seg[k], monitor)
+            hit = self._drive(curve(u), slope(u) * ud, monitor)
             elapsed += self.dt
             if hit is not None:
                 return elapsed, hit
-        t, hit = self.move(path[-1], monitor=monitor)
-        return elapsed + t, hit
+        return elapsed, None
 
     def transit(self, q_goal: np.ndarray, transit_z: float, monitor=None):
         """Move to ``q_goal`` up, across at ``transit_z`` (else at the lower heights of
@@ -218,6 +240,25 @@ class ArmController:
         c = self.control
         self.robot.command_fingers(opening, c.gripper_force_n, c.gripper_speed)
         return self.step(seconds)[0]
+
+
+def _legs(tips: np.ndarray, corner_deg: float) -> list[slice]:
+    """Index slices of a waypoint path (K, 3 gripper positions), cut at the waypoints where
+    the direction of travel turns by more than corner_deg (consecutive legs share the
+    waypoint); segments shorter than 0.1 mm keep the direction before them."""
+    d = np.diff(tips, axis=0)
+    length = np.linalg.norm(d, axis=1)
+    cuts, last = [0], None
+    cos_max = np.cos(np.radians(corner_deg))
+    for i, (v, n) in enumerate(zip(d, length, strict=True)):
+        if n < 1e-4:
+            continue
+        u = v / n
+        if last is not None and float(u @ last) < cos_max:
+            cuts.append(i)
+        last = u
+    cuts.append(len(tips) - 1)
+    return [slice(a, b + 1) for a, b in pairwise(cuts) if b > a]
 
 
 def pad_contacts(client: int, robot: Baxter, bodies: dict[int, int]) -> dict[int, set[int]]:

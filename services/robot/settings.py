@@ -145,6 +145,9 @@ class ControlSettings:
     # fallback hit the bin's wall); at 0.17 m the fingertips still pass 6 cm over the rim.
     transit_lower_by: tuple[float, ...] = (0.02, 0.04, 0.06)
     transit_speed: float = 0.5
+    # A transit path is driven in legs, coming to rest wherever it turns by more than this.
+    corner_deg: float = 30.0
+    max_accel: float = 2.0  # m/s^2 at the gripper on a transit leg
 
 
 @dataclass(frozen=True)
