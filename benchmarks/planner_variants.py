@@ -47,6 +47,9 @@ VARIANTS = {
     "score_2": PlannerParams(utility=UtilityWeights(score=2.0)),
     "score_10": PlannerParams(utility=UtilityWeights(score=10.0)),
     "score_20": PlannerParams(utility=UtilityWeights(score=20.0)),
+    "lever_25": PlannerParams(utility=UtilityWeights(lever_arm=25.0)),
+    "lever_50": PlannerParams(utility=UtilityWeights(lever_arm=50.0)),
+    "lever_100": PlannerParams(utility=UtilityWeights(lever_arm=100.0)),
 }
 
 
@@ -103,11 +106,12 @@ def main(argv: list[str] | None = None) -> int:
             q = sim.state().joint_positions
             for name in variants:
                 result = plan_grasps(batch, cap.points, q, VARIANTS[name])
-                outcomes = []
+                outcomes, grasped = [], []
                 for plan in result.plans[: args.execute]:
                     sim.reset_scene(seed, object_names=names)
                     out = sim.execute_plan(GraspPlan(plan.pregrasp, plan.grasp, plan.lift))
                     outcomes.append(out.cause if not out.success else "success")
+                    grasped.append(out.grasped_object_name or None)
                 row = {
                     "seed": seed,
                     "variant": name,
@@ -115,6 +119,7 @@ def main(argv: list[str] | None = None) -> int:
                     "plans": len(result.plans),
                     "pruned": result.pruned,
                     "executed": outcomes,
+                    "objects": grasped,
                     "plan_seconds": round(result.seconds["total"], 3),
                 }
                 rows.append(row)

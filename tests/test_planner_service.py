@@ -135,3 +135,19 @@ def test_the_score_weight_over_the_wire(server, scene):
         with pytest.raises(GraspdError) as info:
             client.plan(_request(scene, scored, weight_score=-1.0))
         assert info.value.field == "params.weight_score"
+
+
+def test_the_lever_arm_weight_over_the_wire(server, scene):
+    _, batch = scene
+    with PlannerClient(server.grpc_address) as client:
+        off = client.plan(_request(scene, batch, max_plans=1000, weight_lever_arm=0.0))
+        on = client.plan(_request(scene, batch, max_plans=1000, weight_lever_arm=100.0))
+        assert len(on.plans) == len(off.plans) > 1
+        assert all(p.terms.lever_arm_m >= 0.0 for p in on.plans)
+        assert any(p.terms.lever_arm_m > 0.0 for p in on.plans)
+        by_index = {p.grasp_index: p.utility for p in off.plans}
+        for p in on.plans:
+            assert p.utility == pytest.approx(by_index[p.grasp_index] - 100.0 * p.terms.lever_arm_m)
+        with pytest.raises(GraspdError) as info:
+            client.plan(_request(scene, batch, weight_lever_arm=-1.0))
+        assert info.value.field == "params.weight_lever_arm"

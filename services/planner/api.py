@@ -54,6 +54,7 @@ def _params(msg: planning_pb2.PlannerParams) -> tuple[PlannerParams, int]:
         "weight_verticality": "approach",
         "weight_cspace_distance": "cspace",
         "weight_score": "score",
+        "weight_lever_arm": "lever_arm",
     }
     # Bounds a real set-up never needs to exceed; beyond them the geometry degenerates.
     limits = {
@@ -183,6 +184,7 @@ class PlannerCore:
                         approach_angle_rad=p.terms["approach_angle"],
                         cspace_distance_rad=p.terms["cspace_distance"],
                         score=p.terms["score"],
+                        lever_arm_m=p.terms["lever_arm"],
                     ),
                     gripper_pose=wire.pose(p.tool_position, tool_q[i]),
                     pad_depth_m=p.pad_depth,

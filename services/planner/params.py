@@ -121,10 +121,19 @@ class UtilityWeights:
     approach: float = 1.6  # per radian between the approach and straight down
     cspace: float = 0.17  # per radian of joint-space distance
     score: float = 5.0  # per unit of the detector's score (0-1)
+    lever_arm: float = 0.0  # per metre of gravity lever arm about the closing axis (balance.py)
     preferred_width: float = 0.05  # the middle of the 3-7 cm range
 
     def __post_init__(self) -> None:
-        for name in ("height", "width", "approach", "cspace", "score", "preferred_width"):
+        for name in (
+            "height",
+            "width",
+            "approach",
+            "cspace",
+            "score",
+            "lever_arm",
+            "preferred_width",
+        ):
             _non_negative(getattr(self, name), f"utility.{name}")
 
 
@@ -170,6 +179,8 @@ class PlannerParams:
     # held with 2 cm, 63 and 7 of 8 with 1 cm; seeds 10-15 (3 each), 22 and 9 of 13 against 65
     # and 15 of 18. One scene of the six had no plan with 2 cm and 7 with 1 cm.
     voxel_size: float = 0.01
+    # The grid the cloud is split into segments on for the lever-arm term (balance.py).
+    lever_arm_voxel: float = 0.01
     # Added to every robot sphere against the cloud, the scene boxes and the body.
     collision_margin: float = 0.0
     # The fingers closing from open to the grasp's width, checked against the table and tray
@@ -219,7 +230,14 @@ class PlannerParams:
             "max_taper",
         ):
             _non_negative(getattr(self, name), name)
-        for name in ("min_width", "max_width", "voxel_size", "approach_step", "max_joint_step"):
+        for name in (
+            "min_width",
+            "max_width",
+            "voxel_size",
+            "lever_arm_voxel",
+            "approach_step",
+            "max_joint_step",
+        ):
             positive(getattr(self, name), name)
         if self.min_width > self.max_width:
             raise InvalidArgumentError("min_width", "must not exceed max_width")

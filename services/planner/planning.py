@@ -52,6 +52,7 @@ from scipy.spatial import cKDTree
 
 from services.planner import gripper
 from services.planner.averaging import averaged_positions
+from services.planner.balance import gravity_lever_arms
 from services.planner.collision import (
     ClosingRegions,
     StaticObstacles,
@@ -880,8 +881,11 @@ class Planner:
         centres = final_pos - shift[survivors] + params.pad_depth * g_rot[:, :, 0]
         widths = grasps.widths[gi[survivors]]
         scores = grasps.scores if grasps.scores is not None else np.full(n, np.nan)
+        t = time.perf_counter()
+        levers = gravity_lever_arms(centres, g_rot[:, :, 1], cloud, params.lever_arm_voxel)
+        seconds["lever_arm"] = time.perf_counter() - t
         terms = utility_terms(
-            centres, g_rot[:, :, 0], widths, q_grasp, q_ref, scores[gi[survivors]]
+            centres, g_rot[:, :, 0], widths, q_grasp, q_ref, scores[gi[survivors]], levers
         )
         util = terms.utility(params.utility)
         order = np.argsort(-util, kind="stable")
@@ -893,6 +897,7 @@ class Planner:
             terms.approach_angle,
             terms.cspace_distance,
             terms.score_values(),
+            terms.lever_arm_values(),
         ]
         plans = [
             Plan(

@@ -6,13 +6,16 @@ to the nominal arm configuration.
               - w_approach * approach_angle
               - w_cspace * cspace_distance
               + w_score * score
+              - w_lever_arm * lever_arm
 
 height: base-frame z (m) of the point between the pads; width: the grasp's required width
 (m); approach_angle: angle (rad) between the approach vector and straight down (0 = top-down,
 pi/2 = from the side); cspace_distance: Euclidean norm (rad) of the joint-space move from the
 reference configuration to the grasp configuration; score: the detector's score of the grasp
-in [0, 1] (0 where it sent none). Weights: params.UtilityWeights. The paper names the first
-four inputs but not the formula (the score term is ours, measured in params.UtilityWeights);
+in [0, 1] (0 where it sent none); lever_arm: the gravity lever arm (m) about the closing axis
+of the cloud segment between the pads (balance.py). Weights: params.UtilityWeights. The paper
+names the first four inputs but not the formula (the score and lever-arm terms are ours,
+measured in params.UtilityWeights);
 this linear form keeps each term's share readable (every plan reports its terms).
 """
 
@@ -24,7 +27,7 @@ import numpy as np
 
 from services.planner.params import UtilityWeights
 
-TERMS = ("height", "width", "approach_angle", "cspace_distance", "score")
+TERMS = ("height", "width", "approach_angle", "cspace_distance", "score", "lever_arm")
 
 
 @dataclass(frozen=True)
@@ -34,6 +37,7 @@ class UtilityTerms:
     approach_angle: np.ndarray  # (N,) radians from straight down
     cspace_distance: np.ndarray  # (N,) radians
     score: np.ndarray | None = None  # (N,) the detector's score; None or NaN counts as 0
+    lever_arm: np.ndarray | None = None  # (N,) metres; None counts as 0
 
     def utility(self, w: UtilityWeights) -> np.ndarray:
         return (
@@ -42,12 +46,16 @@ class UtilityTerms:
             - w.approach * self.approach_angle
             - w.cspace * self.cspace_distance
             + w.score * self.score_values()
+            - w.lever_arm * self.lever_arm_values()
         )
 
     def score_values(self) -> np.ndarray:
         if self.score is None:
             return np.zeros_like(self.height)
         return np.nan_to_num(self.score, nan=0.0)
+
+    def lever_arm_values(self) -> np.ndarray:
+        return np.zeros_like(self.height) if self.lever_arm is None else self.lever_arm
 
 
 def approach_angles(approaches: np.ndarray) -> np.ndarray:
@@ -62,6 +70,7 @@ def utility_terms(
     q_grasp: np.ndarray,
     q_reference: np.ndarray,
     scores: np.ndarray | None = None,
+    lever_arms: np.ndarray | None = None,
 ) -> UtilityTerms:
     return UtilityTerms(
         np.asarray(centres)[:, 2].copy(),
@@ -69,4 +78,5 @@ def utility_terms(
         approach_angles(approaches),
         np.linalg.norm(np.asarray(q_grasp) - np.asarray(q_reference), axis=1),
         None if scores is None else np.nan_to_num(np.asarray(scores, np.float64), nan=0.0),
+        None if lever_arms is None else np.asarray(lever_arms, np.float64).copy(),
     )

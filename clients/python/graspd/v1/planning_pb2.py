@@ -28,7 +28,7 @@ from graspd.v1 import joints_pb2 as graspd_dot_v1_dot_joints__pb2
 from graspd.v1 import point_cloud_pb2 as graspd_dot_v1_dot_point__cloud__pb2
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x18graspd/v1/planning.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\x1a\x15graspd/v1/grasp.proto\x1a\x16graspd/v1/joints.proto\x1a\x1bgraspd/v1/point_cloud.proto\"\xa7\x05\n\rPlannerParams\x12#\n\x16joint_limit_margin_rad\x18\x01 \x01(\x01H\x00\x88\x01\x01\x12\x18\n\x0bmin_width_m\x18\x02 \x01(\x01H\x01\x88\x01\x01\x12\x18\n\x0bmax_width_m\x18\x03 \x01(\x01H\x02\x88\x01\x01\x12!\n\x14pre_grasp_distance_m\x18\x04 \x01(\x01H\x03\x88\x01\x01\x12\x1a\n\rlift_height_m\x18\x05 \x01(\x01H\x04\x88\x01\x01\x12\x16\n\tmax_plans\x18\x06 \x01(\rH\x05\x88\x01\x01\x12!\n\x14\x61veraging_distance_m\x18\x07 \x01(\x01H\x06\x88\x01\x01\x12 \n\x13\x61veraging_angle_rad\x18\x08 \x01(\x01H\x07\x88\x01\x01\x12\x1a\n\rweight_height\x18\t \x01(\x01H\x08\x88\x01\x01\x12\x19\n\x0cweight_width\x18\n \x01(\x01H\t\x88\x01\x01\x12\x1f\n\x12weight_verticality\x18\x0b \x01(\x01H\n\x88\x01\x01\x12#\n\x16weight_cspace_distance\x18\x0c \x01(\x01H\x0b\x88\x01\x01\x12\x19\n\x0cweight_score\x18\r \x01(\x01H\x0c\x88\x01\x01\x42\x19\n\x17_joint_limit_margin_radB\x0e\n\x0c_min_width_mB\x0e\n\x0c_max_width_mB\x17\n\x15_pre_grasp_distance_mB\x10\n\x0e_lift_height_mB\x0c\n\n_max_plansB\x17\n\x15_averaging_distance_mB\x16\n\x14_averaging_angle_radB\x10\n\x0e_weight_heightB\x0f\n\r_weight_widthB\x15\n\x13_weight_verticalityB\x19\n\x17_weight_cspace_distanceB\x0f\n\r_weight_score\"\xb1\x01\n\x11PlanGraspsRequest\x12 \n\x06grasps\x18\x01 \x03(\x0b\x32\x10.graspd.v1.Grasp\x12$\n\x05\x63loud\x18\x02 \x01(\x0b\x32\x15.graspd.v1.PointCloud\x12*\n\x0bjoint_state\x18\x03 \x01(\x0b\x32\x15.graspd.v1.JointState\x12(\n\x06params\x18\x04 \x01(\x0b\x32\x18.graspd.v1.PlannerParams\"y\n\x0cUtilityTerms\x12\x10\n\x08height_m\x18\x01 \x01(\x01\x12\x0f\n\x07width_m\x18\x02 \x01(\x01\x12\x1a\n\x12\x61pproach_angle_rad\x18\x03 \x01(\x01\x12\x1b\n\x13\x63space_distance_rad\x18\x04 \x01(\x01\x12\r\n\x05score\x18\x05 \x01(\x01\"\xb2\x02\n\tGraspPlan\x12\x13\n\x0bgrasp_index\x18\x01 \x01(\r\x12\x1f\n\x05grasp\x18\x02 \x01(\x0b\x32\x10.graspd.v1.Grasp\x12(\n\tpre_grasp\x18\x03 \x01(\x0b\x32\x15.graspd.v1.JointState\x12+\n\x0cgrasp_joints\x18\x04 \x01(\x0b\x32\x15.graspd.v1.JointState\x12#\n\x04lift\x18\x05 \x01(\x0b\x32\x15.graspd.v1.JointState\x12\x0f\n\x07utility\x18\x06 \x01(\x01\x12&\n\x05terms\x18\x07 \x01(\x0b\x32\x17.graspd.v1.UtilityTerms\x12%\n\x0cgripper_pose\x18\x08 \x01(\x0b\x32\x0f.graspd.v1.Pose\x12\x13\n\x0bpad_depth_m\x18\t \x01(\x01\"T\n\x0bPruneCounts\x12\r\n\x05width\x18\x01 \x01(\r\x12\r\n\x05no_ik\x18\x02 \x01(\r\x12\x14\n\x0cjoint_limits\x18\x03 \x01(\r\x12\x11\n\tcollision\x18\x04 \x01(\r\"r\n\x12PlanGraspsResponse\x12#\n\x05plans\x18\x01 \x03(\x0b\x32\x14.graspd.v1.GraspPlan\x12&\n\x06pruned\x18\x02 \x01(\x0b\x32\x16.graspd.v1.PruneCounts\x12\x0f\n\x07seconds\x18\x03 \x01(\x01\x32[\n\x0ePlannerService\x12I\n\nPlanGrasps\x12\x1c.graspd.v1.PlanGraspsRequest\x1a\x1d.graspd.v1.PlanGraspsResponseb\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x18graspd/v1/planning.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\x1a\x15graspd/v1/grasp.proto\x1a\x16graspd/v1/joints.proto\x1a\x1bgraspd/v1/point_cloud.proto\"\xdb\x05\n\rPlannerParams\x12#\n\x16joint_limit_margin_rad\x18\x01 \x01(\x01H\x00\x88\x01\x01\x12\x18\n\x0bmin_width_m\x18\x02 \x01(\x01H\x01\x88\x01\x01\x12\x18\n\x0bmax_width_m\x18\x03 \x01(\x01H\x02\x88\x01\x01\x12!\n\x14pre_grasp_distance_m\x18\x04 \x01(\x01H\x03\x88\x01\x01\x12\x1a\n\rlift_height_m\x18\x05 \x01(\x01H\x04\x88\x01\x01\x12\x16\n\tmax_plans\x18\x06 \x01(\rH\x05\x88\x01\x01\x12!\n\x14\x61veraging_distance_m\x18\x07 \x01(\x01H\x06\x88\x01\x01\x12 \n\x13\x61veraging_angle_rad\x18\x08 \x01(\x01H\x07\x88\x01\x01\x12\x1a\n\rweight_height\x18\t \x01(\x01H\x08\x88\x01\x01\x12\x19\n\x0cweight_width\x18\n \x01(\x01H\t\x88\x01\x01\x12\x1f\n\x12weight_verticality\x18\x0b \x01(\x01H\n\x88\x01\x01\x12#\n\x16weight_cspace_distance\x18\x0c \x01(\x01H\x0b\x88\x01\x01\x12\x19\n\x0cweight_score\x18\r \x01(\x01H\x0c\x88\x01\x01\x12\x1d\n\x10weight_lever_arm\x18\x0e \x01(\x01H\r\x88\x01\x01\x42\x19\n\x17_joint_limit_margin_radB\x0e\n\x0c_min_width_mB\x0e\n\x0c_max_width_mB\x17\n\x15_pre_grasp_distance_mB\x10\n\x0e_lift_height_mB\x0c\n\n_max_plansB\x17\n\x15_averaging_distance_mB\x16\n\x14_averaging_angle_radB\x10\n\x0e_weight_heightB\x0f\n\r_weight_widthB\x15\n\x13_weight_verticalityB\x19\n\x17_weight_cspace_distanceB\x0f\n\r_weight_scoreB\x13\n\x11_weight_lever_arm\"\xb1\x01\n\x11PlanGraspsRequest\x12 \n\x06grasps\x18\x01 \x03(\x0b\x32\x10.graspd.v1.Grasp\x12$\n\x05\x63loud\x18\x02 \x01(\x0b\x32\x15.graspd.v1.PointCloud\x12*\n\x0bjoint_state\x18\x03 \x01(\x0b\x32\x15.graspd.v1.JointState\x12(\n\x06params\x18\x04 \x01(\x0b\x32\x18.graspd.v1.PlannerParams\"\x8e\x01\n\x0cUtilityTerms\x12\x10\n\x08height_m\x18\x01 \x01(\x01\x12\x0f\n\x07width_m\x18\x02 \x01(\x01\x12\x1a\n\x12\x61pproach_angle_rad\x18\x03 \x01(\x01\x12\x1b\n\x13\x63space_distance_rad\x18\x04 \x01(\x01\x12\r\n\x05score\x18\x05 \x01(\x01\x12\x13\n\x0blever_arm_m\x18\x06 \x01(\x01\"\xb2\x02\n\tGraspPlan\x12\x13\n\x0bgrasp_index\x18\x01 \x01(\r\x12\x1f\n\x05grasp\x18\x02 \x01(\x0b\x32\x10.graspd.v1.Grasp\x12(\n\tpre_grasp\x18\x03 \x01(\x0b\x32\x15.graspd.v1.JointState\x12+\n\x0cgrasp_joints\x18\x04 \x01(\x0b\x32\x15.graspd.v1.JointState\x12#\n\x04lift\x18\x05 \x01(\x0b\x32\x15.graspd.v1.JointState\x12\x0f\n\x07utility\x18\x06 \x01(\x01\x12&\n\x05terms\x18\x07 \x01(\x0b\x32\x17.graspd.v1.UtilityTerms\x12%\n\x0cgripper_pose\x18\x08 \x01(\x0b\x32\x0f.graspd.v1.Pose\x12\x13\n\x0bpad_depth_m\x18\t \x01(\x01\"T\n\x0bPruneCounts\x12\r\n\x05width\x18\x01 \x01(\r\x12\r\n\x05no_ik\x18\x02 \x01(\r\x12\x14\n\x0cjoint_limits\x18\x03 \x01(\r\x12\x11\n\tcollision\x18\x04 \x01(\r\"r\n\x12PlanGraspsResponse\x12#\n\x05plans\x18\x01 \x03(\x0b\x32\x14.graspd.v1.GraspPlan\x12&\n\x06pruned\x18\x02 \x01(\x0b\x32\x16.graspd.v1.PruneCounts\x12\x0f\n\x07seconds\x18\x03 \x01(\x01\x32[\n\x0ePlannerService\x12I\n\nPlanGrasps\x12\x1c.graspd.v1.PlanGraspsRequest\x1a\x1d.graspd.v1.PlanGraspsResponseb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
@@ -36,17 +36,17 @@ _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'graspd.v1.planning_pb2', _g
 if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
   _globals['_PLANNERPARAMS']._serialized_start=142
-  _globals['_PLANNERPARAMS']._serialized_end=821
-  _globals['_PLANGRASPSREQUEST']._serialized_start=824
-  _globals['_PLANGRASPSREQUEST']._serialized_end=1001
-  _globals['_UTILITYTERMS']._serialized_start=1003
-  _globals['_UTILITYTERMS']._serialized_end=1124
-  _globals['_GRASPPLAN']._serialized_start=1127
-  _globals['_GRASPPLAN']._serialized_end=1433
-  _globals['_PRUNECOUNTS']._serialized_start=1435
-  _globals['_PRUNECOUNTS']._serialized_end=1519
-  _globals['_PLANGRASPSRESPONSE']._serialized_start=1521
-  _globals['_PLANGRASPSRESPONSE']._serialized_end=1635
-  _globals['_PLANNERSERVICE']._serialized_start=1637
-  _globals['_PLANNERSERVICE']._serialized_end=1728
+  _globals['_PLANNERPARAMS']._serialized_end=873
+  _globals['_PLANGRASPSREQUEST']._serialized_start=876
+  _globals['_PLANGRASPSREQUEST']._serialized_end=1053
+  _globals['_UTILITYTERMS']._serialized_start=1056
+  _globals['_UTILITYTERMS']._serialized_end=1198
+  _globals['_GRASPPLAN']._serialized_start=1201
+  _globals['_GRASPPLAN']._serialized_end=1507
+  _globals['_PRUNECOUNTS']._serialized_start=1509
+  _globals['_PRUNECOUNTS']._serialized_end=1593
+  _globals['_PLANGRASPSRESPONSE']._serialized_start=1595
+  _globals['_PLANGRASPSRESPONSE']._serialized_end=1709
+  _globals['_PLANNERSERVICE']._serialized_start=1711
+  _globals['_PLANNERSERVICE']._serialized_end=1802
 # @@protoc_insertion_point(module_scope)

@@ -11,7 +11,7 @@ from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
 DESCRIPTOR: _descriptor.FileDescriptor
 
 class PlannerParams(_message.Message):
-    __slots__ = ("joint_limit_margin_rad", "min_width_m", "max_width_m", "pre_grasp_distance_m", "lift_height_m", "max_plans", "averaging_distance_m", "averaging_angle_rad", "weight_height", "weight_width", "weight_verticality", "weight_cspace_distance", "weight_score")
+    __slots__ = ("joint_limit_margin_rad", "min_width_m", "max_width_m", "pre_grasp_distance_m", "lift_height_m", "max_plans", "averaging_distance_m", "averaging_angle_rad", "weight_height", "weight_width", "weight_verticality", "weight_cspace_distance", "weight_score", "weight_lever_arm")
     JOINT_LIMIT_MARGIN_RAD_FIELD_NUMBER: _ClassVar[int]
     MIN_WIDTH_M_FIELD_NUMBER: _ClassVar[int]
     MAX_WIDTH_M_FIELD_NUMBER: _ClassVar[int]
@@ -25,6 +25,7 @@ class PlannerParams(_message.Message):
     WEIGHT_VERTICALITY_FIELD_NUMBER: _ClassVar[int]
     WEIGHT_CSPACE_DISTANCE_FIELD_NUMBER: _ClassVar[int]
     WEIGHT_SCORE_FIELD_NUMBER: _ClassVar[int]
+    WEIGHT_LEVER_ARM_FIELD_NUMBER: _ClassVar[int]
     joint_limit_margin_rad: float
     min_width_m: float
     max_width_m: float
@@ -38,7 +39,8 @@ class PlannerParams(_message.Message):
     weight_verticality: float
     weight_cspace_distance: float
     weight_score: float
-    def __init__(self, joint_limit_margin_rad: _Optional[float] = ..., min_width_m: _Optional[float] = ..., max_width_m: _Optional[float] = ..., pre_grasp_distance_m: _Optional[float] = ..., lift_height_m: _Optional[float] = ..., max_plans: _Optional[int] = ..., averaging_distance_m: _Optional[float] = ..., averaging_angle_rad: _Optional[float] = ..., weight_height: _Optional[float] = ..., weight_width: _Optional[float] = ..., weight_verticality: _Optional[float] = ..., weight_cspace_distance: _Optional[float] = ..., weight_score: _Optional[float] = ...) -> None: ...
+    weight_lever_arm: float
+    def __init__(self, joint_limit_margin_rad: _Optional[float] = ..., min_width_m: _Optional[float] = ..., max_width_m: _Optional[float] = ..., pre_grasp_distance_m: _Optional[float] = ..., lift_height_m: _Optional[float] = ..., max_plans: _Optional[int] = ..., averaging_distance_m: _Optional[float] = ..., averaging_angle_rad: _Optional[float] = ..., weight_height: _Optional[float] = ..., weight_width: _Optional[float] = ..., weight_verticality: _Optional[float] = ..., weight_cspace_distance: _Optional[float] = ..., weight_score: _Optional[float] = ..., weight_lever_arm: _Optional[float] = ...) -> None: ...
 
 class PlanGraspsRequest(_message.Message):
     __slots__ = ("grasps", "cloud", "joint_state", "params")
@@ -53,18 +55,20 @@ class PlanGraspsRequest(_message.Message):
     def __init__(self, grasps: _Optional[_Iterable[_Union[_grasp_pb2.Grasp, _Mapping]]] = ..., cloud: _Optional[_Union[_point_cloud_pb2.PointCloud, _Mapping]] = ..., joint_state: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., params: _Optional[_Union[PlannerParams, _Mapping]] = ...) -> None: ...
 
 class UtilityTerms(_message.Message):
-    __slots__ = ("height_m", "width_m", "approach_angle_rad", "cspace_distance_rad", "score")
+    __slots__ = ("height_m", "width_m", "approach_angle_rad", "cspace_distance_rad", "score", "lever_arm_m")
     HEIGHT_M_FIELD_NUMBER: _ClassVar[int]
     WIDTH_M_FIELD_NUMBER: _ClassVar[int]
     APPROACH_ANGLE_RAD_FIELD_NUMBER: _ClassVar[int]
     CSPACE_DISTANCE_RAD_FIELD_NUMBER: _ClassVar[int]
     SCORE_FIELD_NUMBER: _ClassVar[int]
+    LEVER_ARM_M_FIELD_NUMBER: _ClassVar[int]
     height_m: float
     width_m: float
     approach_angle_rad: float
     cspace_distance_rad: float
     score: float
-    def __init__(self, height_m: _Optional[float] = ..., width_m: _Optional[float] = ..., approach_angle_rad: _Optional[float] = ..., cspace_distance_rad: _Optional[float] = ..., score: _Optional[float] = ...) -> None: ...
+    lever_arm_m: float
+    def __init__(self, height_m: _Optional[float] = ..., width_m: _Optional[float] = ..., approach_angle_rad: _Optional[float] = ..., cspace_distance_rad: _Optional[float] = ..., score: _Optional[float] = ..., lever_arm_m: _Optional[float] = ...) -> None: ...
 
 class GraspPlan(_message.Message):
     __slots__ = ("grasp_index", "grasp", "pre_grasp", "grasp_joints", "lift", "utility", "terms", "gripper_pose", "pad_depth_m")
