@@ -881,9 +881,12 @@ class Planner:
         centres = final_pos - shift[survivors] + params.pad_depth * g_rot[:, :, 0]
         widths = grasps.widths[gi[survivors]]
         scores = grasps.scores if grasps.scores is not None else np.full(n, np.nan)
-        t = time.perf_counter()
-        levers = gravity_lever_arms(centres, g_rot[:, :, 1], cloud, params.lever_arm_voxel)
-        seconds["lever_arm"] = time.perf_counter() - t
+        # Only where it is weighted: 40 ms on a 40k-point cloud, a fifth of a plan's time.
+        levers = None
+        if params.utility.lever_arm > 0.0:
+            t = time.perf_counter()
+            levers = gravity_lever_arms(centres, g_rot[:, :, 1], cloud, params.lever_arm_voxel)
+            seconds["lever_arm"] = time.perf_counter() - t
         terms = utility_terms(
             centres, g_rot[:, :, 0], widths, q_grasp, q_ref, scores[gi[survivors]], levers
         )

@@ -13,9 +13,9 @@ height: base-frame z (m) of the point between the pads; width: the grasp's requi
 pi/2 = from the side); cspace_distance: Euclidean norm (rad) of the joint-space move from the
 reference configuration to the grasp configuration; score: the detector's score of the grasp
 in [0, 1] (0 where it sent none); lever_arm: the gravity lever arm (m) about the closing axis
-of the cloud segment between the pads (balance.py). Weights: params.UtilityWeights. The paper
-names the first four inputs but not the formula (the score and lever-arm terms are ours,
-measured in params.UtilityWeights);
+of the cloud segment between the pads (balance.py; 0 unless weighted). Weights:
+params.UtilityWeights. The paper names the first four inputs but not the formula (the score
+and lever-arm terms are ours, measured in params.UtilityWeights);
 this linear form keeps each term's share readable (every plan reports its terms).
 """
 
