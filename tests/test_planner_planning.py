@@ -106,7 +106,24 @@ def test_joint_limit_margin():
     for p in plan_grasps(
         grasps, np.zeros((0, 3)), Q_NOW, PlannerParams(joint_limit_margin=margin)
     ).plans:
-        assert arm.within_limits(p.grasp, margin - 1e-9)
+        assert arm.within_limits(np.stack([p.pregrasp, p.grasp, p.lift]), margin - 1e-9).all()
+
+
+def test_the_margin_holds_at_the_pre_grasp_and_lift_too():
+    # A tilted grasp low in the tray, found by search: its grasp configuration keeps 0.26 rad
+    # from right_e1's upper limit, but on the same branch the pre-grasp and the lift bend the
+    # elbow to within 0.05 rad of it (0.0 and 0.05), and the robot's transit cannot rise from
+    # such a pre-grasp. Every configuration of a plan keeps the margin.
+    rot = hand_rotation(np.array([0.5371, -0.252, -0.805]), np.array([-0.0289, -0.9592, 0.2811]))
+    grasps = GraspBatch(np.array([[0.5703, -0.3591, -0.0932]]), rot[None], np.array([0.05]))
+    from services.planner.robot_model import right_arm
+
+    arm = right_arm()
+    margin = 0.05
+    result = plan_grasps(grasps, np.zeros((0, 3)), Q_NOW, PlannerParams(joint_limit_margin=margin))
+    assert sum(result.pruned.values()) + len(result.plans) == 1
+    for p in result.plans:
+        assert arm.within_limits(np.stack([p.pregrasp, p.grasp, p.lift]), margin - 1e-9).all()
 
 
 def test_unreachable_grasp_is_no_ik():

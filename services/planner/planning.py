@@ -16,7 +16,9 @@ plan_grasps follows the paper's section V-D, batched over all grasps:
    grid (ik.py), plus each solution's twin with right_w2 turned by pi (the gripper's half-turn
    symmetry); grasps without one are pruned ("no_ik").
 3. Joint limits: solutions closer than joint_limit_margin to a limit are dropped; grasps left
-   with none are pruned ("joint_limits").
+   with none are pruned ("joint_limits"). The margin holds at the pre-grasp, along the
+   approach and at the lift too (step 4 follows each solution there; a solution that comes
+   within it is not followed: "no_ik" when no solution of the grasp is left).
 4. Collisions. The max_follow_solutions solutions nearest the reference configuration are
    followed on their branch to the pre-grasp and the lift (IK at every approach sample); of
    those that make it, the max_solutions_per_grasp nearest are tested:
@@ -432,6 +434,10 @@ class Planner:
         steps = np.abs(np.diff(configs[:a_count], axis=0)).max(axis=(0, 2)) if a_count > 1 else 0
         ok &= steps <= params.max_joint_step
         ok &= np.abs(configs[-1] - q_grasp).max(axis=1) <= 2.0 * params.max_joint_step
+        # The margin holds along the whole approach and at the lift, not only at the grasp: a
+        # pre-grasp with the elbow at its limit cannot rise from there, so the robot's transit
+        # to it fell back to a joint-space swing that hit the bin (1-5 times a clutter run).
+        ok &= self.arm.within_limits(configs, params.joint_limit_margin).all(axis=0)
         return configs.transpose(1, 0, 2), ok
 
     def _configs_clear(self, configs, owner, obstacles, regions, scene, params):
