@@ -146,3 +146,39 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     assert main([*args, "--json"]) == 0
     mirrored = json.loads(capsys.readouterr().out)
     assert mirrored["mirror_average"] and mirrored["examples"] == doc["examples"]
+
+
+def test_relabel_reproduces_the_stored_labels_and_widens_monotonically(tiny_dataset, tmp_path):
+    from services.common.errors import InvalidArgumentError
+    from services.detection.training.antipodal import AntipodalParams
+    from services.detection.training.relabel import run_relabel
+
+    out, _, _ = tiny_dataset
+    before = {p: p.stat().st_mtime_ns for p in out.glob("*.h5")}
+    for p in before:
+        with h5py.File(p, "r") as f:
+            assert json.loads(f.attrs["label_params"])["perturbation_m"] == 0.001
+    same = run_relabel(out, tmp_path / "same", AntipodalParams(), workers=1, progress=False)
+    assert same["relabel"]["changed"] == 0 and same["shards"] == 10
+    assert set(same["skipped_objects"]) == {"002_master_chef_can", "urdf_9999"}
+    wide = run_relabel(
+        out, tmp_path / "wide", AntipodalParams(contact_band_m=0.004), workers=1, progress=False
+    )
+    stored, relabelled = load_split(out, None), load_split(tmp_path / "wide", None)
+    assert (relabelled.images == stored.images).all()  # images are copied, not remade
+    # a wider contact band only adds contacts: every stored positive stays positive
+    assert (relabelled.labels >= stored.labels).all()
+    assert wide["relabel"]["positives"] == int(relabelled.labels.sum())
+    assert wide["relabel"]["changed"] == int((relabelled.labels != stored.labels).sum())
+    # resumable, and the source is never written
+    made = {p: p.stat().st_mtime_ns for p in (tmp_path / "wide").glob("*.h5")}
+    again = run_relabel(
+        out, tmp_path / "wide", AntipodalParams(contact_band_m=0.004), workers=1, progress=False
+    )
+    assert again["relabel"] == wide["relabel"]
+    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "wide").glob("*.h5")} == made
+    assert {p: p.stat().st_mtime_ns for p in out.glob("*.h5")} == before
+    with pytest.raises(InvalidArgumentError, match="out: must differ"):
+        run_relabel(out, out, AntipodalParams(), progress=False)
+    with pytest.raises(InvalidArgumentError, match="contact_band_m"):
+        AntipodalParams(contact_band_m=-0.001)

@@ -376,6 +376,21 @@ def cmd_dataset_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_dataset_relabel(args: argparse.Namespace) -> int:
+    from services.detection.training.antipodal import AntipodalParams
+    from services.detection.training.relabel import run_relabel
+
+    params = AntipodalParams(
+        perturbation_m=args.perturbation_m,
+        normal_tolerance_deg=args.normal_tolerance_deg,
+        contact_band_m=args.contact_band_m,
+        colinearity_m=args.colinearity_m,
+    )
+    manifest = run_relabel(args.data, args.out, params, args.workers, progress=not args.quiet)
+    print(json.dumps(manifest, indent=1))
+    return 0
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from services.detection.training.dataset import load_split
     from services.detection.training.train import SolverParams, train
@@ -564,6 +579,19 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--scheduler", help="Dask scheduler address (default: a process pool)")
     gen.add_argument("--quiet", action="store_true", help="no progress bar")
     gen.set_defaults(fn=cmd_dataset_generate)
+
+    rel = ds.add_parser(
+        "relabel", help="copy a dataset with its candidates labelled under other tolerances"
+    )
+    rel.add_argument("--data", required=True, help="source dataset folder (not modified)")
+    rel.add_argument("--out", required=True, help="destination folder (resumable)")
+    rel.add_argument("--perturbation-m", type=float, default=0.001)
+    rel.add_argument("--normal-tolerance-deg", type=float, default=15.0)
+    rel.add_argument("--contact-band-m", type=float, help="default: 2 x --perturbation-m")
+    rel.add_argument("--colinearity-m", type=float, help="grid cell; default: 2 x --perturbation-m")
+    rel.add_argument("--workers", type=int, default=0, help="processes (0: one per CPU)")
+    rel.add_argument("--quiet", action="store_true", help="no progress bar")
+    rel.set_defaults(fn=cmd_dataset_relabel)
 
     tr = sub.add_parser("train", help="train LeNet on a dataset folder (resumes)")
     tr.add_argument("--data", required=True)

@@ -10,8 +10,14 @@ whether an antipodal grasp exists under some perturbation. Here that becomes:
   within 2 x 1 mm of that extreme may become the contact after perturbation;
 - normals: moving a vertex by 1 mm tilts the faces around it; at the mesh scales here (faces of
   a few mm) we allow a contact normal within 15 degrees of the closing direction;
-- co-linearity: a left and a right contact whose (approach, axis) coordinates differ by at most
-  2 x 1 mm.
+- co-linearity: a left and a right contact whose (approach, axis) coordinates lie in the same
+  or neighbouring cells of a 2 x 1 mm grid: every pair within 2 mm of each other matches, and
+  so may pairs up to 4 mm apart along each axis (the grid's price for being vectorized; the
+  labels of the shipped datasets were made this way).
+
+``contact_band_m`` and ``colinearity_m`` set the two 2 mm figures apart from the perturbation
+(benchmarks/label_sensitivity.py measures how the labels and the classifier's errors move with
+them); by default both are twice ``perturbation_m``.
 
 The mesh is represented by dense surface samples (one per 1.5 x 1.5 mm, finer than the 2 mm
 contact band) with their
@@ -24,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from services.common.errors import InvalidArgumentError
+from services.common.validation import positive, positive_int
 from services.detection.grasps import Grasps
 from services.detection.hand import HandGeometry
 from services.detection.images import points_in_closing_regions
@@ -36,6 +44,28 @@ class AntipodalParams:
     normal_tolerance_deg: float = 15.0
     sample_spacing_m: float = 0.0015
     max_samples: int = 120_000
+    contact_band_m: float | None = None  # default: 2 x perturbation_m
+    colinearity_m: float | None = None  # grid cell; default: 2 x perturbation_m
+
+    def __post_init__(self) -> None:
+        for name in ("perturbation_m", "normal_tolerance_deg", "sample_spacing_m"):
+            positive(getattr(self, name), name)
+        positive_int(self.max_samples, "max_samples")
+        for name in ("contact_band_m", "colinearity_m"):
+            if getattr(self, name) is not None:
+                positive(getattr(self, name), name)
+        if self.normal_tolerance_deg >= 90.0:
+            raise InvalidArgumentError(
+                "normal_tolerance_deg", f"must be below 90, got {self.normal_tolerance_deg}"
+            )
+
+    @property
+    def band(self) -> float:
+        return 2.0 * self.perturbation_m if self.contact_band_m is None else self.contact_band_m
+
+    @property
+    def cell(self) -> float:
+        return 2.0 * self.perturbation_m if self.colinearity_m is None else self.colinearity_m
 
 
 @dataclass(frozen=True)
@@ -77,7 +107,7 @@ def antipodal_labels(
     hi = np.full(n, -np.inf)
     np.minimum.at(lo, c, y)
     np.maximum.at(hi, c, y)
-    band = 2.0 * params.perturbation_m
+    band = params.band
     rot = np.take(grasps.rotations, c, axis=0)
     n_y = np.einsum("pi,pi->p", rot[:, :, 1], np.take(surface.normals, region.point, axis=0))
     cos_tol = np.cos(np.radians(params.normal_tolerance_deg))
@@ -86,7 +116,7 @@ def antipodal_labels(
     right = (y >= hi[c] - band) & (n_y >= cos_tol)
     if not left.any() or not right.any():
         return labels
-    cell = 2.0 * params.perturbation_m
+    cell = params.cell
     ij = np.floor(region.local[:, [0, 2]] / cell).astype(np.int64)
     span = int(np.ceil(max(hand.depth, hand.height) / cell)) + 4
 

@@ -178,6 +178,7 @@ def _write_shard(path: Path, images, kappler, labels, grasps, spec: ShardSpec, s
         f.attrs["images_channels"] = json.dumps(channel_names("15"))
         f.attrs["kappler_channels"] = json.dumps(channel_names("kappler"))
         f.attrs["spec"] = json.dumps({**asdict(spec), "object": asdict(spec.object)})
+        f.attrs["label_params"] = json.dumps(asdict(_ANTIPODAL))
     os.replace(tmp, path)
 
 
