@@ -63,6 +63,20 @@ def test_bad_number_of_samples(tmp_path, capsys):
     assert "num_samples: must be a positive integer" in capsys.readouterr().err
 
 
+def test_failure_causes_follow_the_paper():
+    from graspd.clutter import failure_cause
+    from graspd.v1 import robot_pb2 as rb
+
+    slipped = rb.FAILURE_CAUSE_SLIPPED_OR_DROPPED
+    # held between both pads at closing (the robot names it), lost later: a drop
+    assert failure_cause(slipped, "051_large_clamp") == "dropped_after_lift"
+    # no object between both pads: the grasp never formed
+    assert failure_cause(slipped, "") == "perception"
+    assert failure_cause(rb.FAILURE_CAUSE_NO_CONTACT, "") == "perception"
+    for cause in (rb.FAILURE_CAUSE_COLLISION_BEFORE_CLOSING, rb.FAILURE_CAUSE_OBJECT_KNOCKED_OUT):
+        assert failure_cause(cause, "") == "collision_before_closing"
+
+
 def test_clutter_config_samples_more_after_attempts_without_a_plan():
     from graspd.clutter import ClutterConfig
 

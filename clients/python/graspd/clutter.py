@@ -15,9 +15,10 @@ its start (same seed, same scene) when the runner starts again; finished rounds 
 repeated and no attempt is recorded twice.
 
 Failure causes, as the paper counts them: ``perception`` (executed as planned but the object
-was not held: the fingers closed on nothing), ``collision_before_closing`` (the arm or the
-gripper hit something first, or knocked an object out of the tray), ``dropped_after_lift``
-(held at first, not after the lift and the hold), ``no_feasible_plan`` (detected grasps, none
+was not held: the fingers closed on nothing, or no object was between both pads when they
+closed), ``collision_before_closing`` (the arm or the gripper hit something first, or knocked
+an object out of the tray), ``dropped_after_lift`` (held between both pads at closing, not
+after the lift and the hold), ``no_feasible_plan`` (detected grasps, none
 executable; or no grasp detected). Grasp success rate = successful grasps / executed grasps;
 ``no_feasible_plan`` events are recorded but are not executed grasps.
 """
@@ -48,6 +49,17 @@ ROBOT_CAUSE = {
     robot_pb2.FAILURE_CAUSE_OBJECT_KNOCKED_OUT: "collision_before_closing",
 }
 CAUSES = ("perception", "collision_before_closing", "dropped_after_lift", "no_feasible_plan")
+
+
+def failure_cause(robot_cause: int, object_name: str) -> str:
+    """The paper's failure cause of a failed execution. The robot reports SLIPPED_OR_DROPPED
+    when something touched the pads but nothing was held after the lift; it names an object
+    only when one was between both pads at closing. Without one the grasp never formed: the
+    paper's perception error (executed as planned, the object not grasped), not a drop. (The
+    name, not the id: object 0 is a scene's first object, and 0 is also the id's "none".)"""
+    if robot_cause == robot_pb2.FAILURE_CAUSE_SLIPPED_OR_DROPPED and not object_name:
+        return "perception"
+    return ROBOT_CAUSE.get(robot_cause, "perception")
 
 
 ABOVE_PLANE_MODES = ("auto", "always", "never", "after_no_plan")
@@ -425,7 +437,7 @@ class ClutterRunner:
         out = self._robot_call(self.robot.execute, best)
         secs["robot_execute"] = time.perf_counter() - t
         g = best.grasp
-        cause = None if out.success else ROBOT_CAUSE.get(out.failure_cause, "perception")
+        cause = None if out.success else failure_cause(out.failure_cause, out.object_name)
         rec.update(
             outcome="success" if out.success else "failure",
             failure_cause=cause,
@@ -433,7 +445,7 @@ class ClutterRunner:
             collided_with=out.collided_with or None,
             collision_detail=out.collision_detail or None,
             pad_depth_m=best.pad_depth_m,
-            object_id=out.object_id or None,
+            object_id=out.object_id if out.object_name else None,
             object_name=out.object_name or None,
             grasp={
                 **_grasp_dict(g),
