@@ -33,6 +33,29 @@ def resolve_workers(workers: int) -> int:
     return available_cpus() if workers <= 0 else workers
 
 
+def _die_with_parent() -> None:
+    """Worker initializer: ask Linux to end this process when its parent dies. Without it, a
+    dataset generation whose main process was killed left its spawn workers running their
+    queued shards for minutes, unseen, on the cores the next job needed."""
+    import ctypes
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        pr_set_pdeathsig = 1
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(pr_set_pdeathsig, signal.SIGTERM)
+
+
+def process_pool(workers: int):
+    """A spawn-context process pool whose workers end when this process does (on Linux)."""
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    return ProcessPoolExecutor(
+        workers, mp_context=get_context("spawn"), initializer=_die_with_parent
+    )
+
+
 def chunk_bounds(n: int, workers: int, min_chunk: int = 64) -> list[tuple[int, int]]:
     """Contiguous [lo, hi) chunks covering range(n), at most ``workers`` of them."""
     parts = max(1, min(workers, n // min_chunk))

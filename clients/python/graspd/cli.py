@@ -385,6 +385,8 @@ def cmd_dataset_relabel(args: argparse.Namespace) -> int:
         normal_tolerance_deg=args.normal_tolerance_deg,
         contact_band_m=args.contact_band_m,
         colinearity_m=args.colinearity_m,
+        sample_spacing_m=args.sample_spacing_m,
+        max_samples=args.max_samples,
     )
     manifest = run_relabel(args.data, args.out, params, args.workers, progress=not args.quiet)
     print(json.dumps(manifest, indent=1))
@@ -589,6 +591,13 @@ def build_parser() -> argparse.ArgumentParser:
     rel.add_argument("--normal-tolerance-deg", type=float, default=15.0)
     rel.add_argument("--contact-band-m", type=float, help="default: 2 x --perturbation-m")
     rel.add_argument("--colinearity-m", type=float, help="grid cell; default: 2 x --perturbation-m")
+    rel.add_argument(
+        "--sample-spacing-m",
+        type=float,
+        default=0.0015,
+        help="spacing of the mesh surface samples the test runs on",
+    )
+    rel.add_argument("--max-samples", type=int, default=120_000, help="surface samples at most")
     rel.add_argument("--workers", type=int, default=0, help="processes (0: one per CPU)")
     rel.add_argument("--quiet", action="store_true", help="no progress bar")
     rel.set_defaults(fn=cmd_dataset_relabel)

@@ -231,10 +231,9 @@ def _map_shards(specs, out: str, workers: int, scheduler: str | None) -> Iterato
             for fut in as_completed(futures):
                 yield fut.result()
         return
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
+    from concurrent.futures import as_completed
 
-    from services.detection.parallel import resolve_workers
+    from services.detection.parallel import process_pool, resolve_workers
 
     n = resolve_workers(workers)
     if n == 1:
@@ -242,7 +241,7 @@ def _map_shards(specs, out: str, workers: int, scheduler: str | None) -> Iterato
             yield generate_shard(s, out)
         return
     # Shards are submitted object by object, so a worker mostly finds its last mesh cached.
-    with ProcessPoolExecutor(n, mp_context=get_context("spawn")) as pool:
+    with process_pool(n) as pool:
         futures = [pool.submit(generate_shard, s, out) for s in specs]
         for fut in as_completed(futures):
             yield fut.result()

@@ -14,9 +14,8 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import asdict
-from multiprocessing import get_context
 from pathlib import Path
 
 import h5py
@@ -82,14 +81,14 @@ def relabel_shard(src: str, out_dir: str, params: AntipodalParams) -> dict:
 
 
 def _map(shards: list[str], out: str, params: AntipodalParams, workers: int) -> Iterator[dict]:
-    from services.detection.parallel import resolve_workers
+    from services.detection.parallel import process_pool, resolve_workers
 
     n = resolve_workers(workers)
     if n == 1:
         for s in shards:
             yield relabel_shard(s, out, params)
         return
-    with ProcessPoolExecutor(n, mp_context=get_context("spawn")) as pool:
+    with process_pool(n) as pool:
         futures = [pool.submit(relabel_shard, s, out, params) for s in shards]
         for fut in as_completed(futures):
             yield fut.result()
