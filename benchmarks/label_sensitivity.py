@@ -33,6 +33,7 @@ from services.detection.training.antipodal import AntipodalParams, MeshSurface, 
 from services.detection.training.metrics import recall_at_precision
 
 BASE = AntipodalParams()
+FINE = replace(BASE, sample_spacing_m=0.00075, max_samples=1_000_000)
 # name -> (parameters, surface sampling seed); the dataset's labels are seed 0 (dataset.py)
 VARIANTS: dict[str, tuple[AntipodalParams, int]] = {
     "default (stored)": (BASE, 0),
@@ -44,6 +45,8 @@ VARIANTS: dict[str, tuple[AntipodalParams, int]] = {
     "normals within 10 deg": (replace(BASE, normal_tolerance_deg=10.0), 0),
     "normals within 20 deg": (replace(BASE, normal_tolerance_deg=20.0), 0),
     "perturbation 2 mm (band and cells 4 mm)": (replace(BASE, perturbation_m=0.002), 0),
+    "surface samples 0.75 mm apart": (FINE, 0),
+    "surface samples 0.75 mm apart, resampled (seed 1)": (FINE, 1),
 }
 
 
@@ -70,17 +73,19 @@ def _shards(data: Path, split: str | None, objects: set[str] | None):
 def relabel(data: Path, split: str | None, objects: set[str] | None, weights: str | None):
     clf = GraspClassifier.load(weights, "15")
     hand = HandGeometry()
-    surfaces: dict[tuple[str, int], MeshSurface] = {}
+    surfaces: dict[tuple[str, float, int], MeshSurface] = {}
     stored, scores, names = [], [], []
     variant_labels: dict[str, list[np.ndarray]] = {k: [] for k in VARIANTS}
     for name, images, labels, grasps in _shards(data, split, objects):
         if not any(key[0] == name for key in surfaces):
             surfaces.clear()  # shards come object by object: one mesh at a time
             mesh = load_mesh(resolve_object_set(name)[0])
-            for seed in sorted({s for _, s in VARIANTS.values()}):
-                surfaces[(name, seed)] = MeshSurface.from_trimesh(mesh, BASE, seed=seed)
+            for params, seed in VARIANTS.values():
+                at = (name, params.sample_spacing_m, seed)
+                if at not in surfaces:
+                    surfaces[at] = MeshSurface.from_trimesh(mesh, params, seed=seed)
         for key, (params, seed) in VARIANTS.items():
-            surface = surfaces[(name, seed)]
+            surface = surfaces[(name, params.sample_spacing_m, seed)]
             variant_labels[key].append(antipodal_labels(grasps, surface, hand, params))
         stored.append(labels)
         scores.append(clf.score(images))
@@ -107,7 +112,20 @@ def report(stored, scores, labels_by_variant) -> dict:
             "accuracy": float(((scores > 0.5) == labels).mean()),
             "confident_negatives_now_positive": int((labels & confident_neg).sum()),
         }
+    # how stable the label is under sampling the same mesh surface again, per spacing
+    pairs = {
+        "1.5 mm": ("default (stored)", "surface resampled (seed 1)"),
+        "0.75 mm": (
+            "surface samples 0.75 mm apart",
+            "surface samples 0.75 mm apart, resampled (seed 1)",
+        ),
+    }
+    resampling = {
+        k: float((labels_by_variant[a] == labels_by_variant[b]).mean())
+        for k, (a, b) in pairs.items()
+    }
     return {
+        "resampling_agreement": resampling,
         "examples": len(stored),
         "confident_negatives": int(confident_neg.sum()),
         "median_positive_score": median_pos,
@@ -141,12 +159,16 @@ def main(argv: list[str] | None = None) -> int:
         f"{doc['median_positive_score']:.3f})"
     )
     head = ("variant", "agree", "pos", "acc", "rahp99", "conf.neg->pos")
-    print(f"{head[0]:42s} {head[1]:>7s} {head[2]:>6s} {head[3]:>6s} {head[4]:>7s} {head[5]:>13s}")
+    print(f"{head[0]:50s} {head[1]:>7s} {head[2]:>6s} {head[3]:>6s} {head[4]:>7s} {head[5]:>13s}")
     for key, r in doc["variants"].items():
         print(
-            f"{key:42s} {r['agreement']:7.4f} {r['positive_share']:6.3f} {r['accuracy']:6.3f} "
+            f"{key:50s} {r['agreement']:7.4f} {r['positive_share']:6.3f} {r['accuracy']:6.3f} "
             f"{r['rahp_99']:7.3f} {r['confident_negatives_now_positive']:13d}"
         )
+    print(
+        "the same surface sampled again (seeds 0 and 1) agrees on: "
+        + ", ".join(f"{v:.4f} at {k}" for k, v in doc["resampling_agreement"].items())
+    )
     if doc["variants"]["default (stored)"]["agreement"] != 1.0:
         print("WARNING: the default variant does not reproduce the stored labels", file=sys.stderr)
     if a.json:

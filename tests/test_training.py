@@ -182,3 +182,20 @@ def test_relabel_reproduces_the_stored_labels_and_widens_monotonically(tiny_data
         run_relabel(out, out, AntipodalParams(), progress=False)
     with pytest.raises(InvalidArgumentError, match="contact_band_m"):
         AntipodalParams(contact_band_m=-0.001)
+
+
+def test_label_sensitivity_reproduces_the_stored_labels(tiny_dataset, tmp_path, capsys):
+    from benchmarks.label_sensitivity import VARIANTS, main
+
+    out, _, _ = tiny_dataset
+    assert main(["--data", str(out), "--split", "all", "--json", str(tmp_path / "s.json")]) == 0
+    doc = json.loads((tmp_path / "s.json").read_text())
+    assert doc["examples"] == len(load_split(out, None).labels)
+    assert set(doc["variants"]) == set(VARIANTS)
+    assert doc["variants"]["default (stored)"]["agreement"] == 1.0
+    # a wider band and a looser cone only add positives; a tighter cone only removes them
+    pos = {k: v["positive_share"] for k, v in doc["variants"].items()}
+    assert pos["contact band 4 mm"] >= pos["contact band 3 mm"] >= pos["default (stored)"]
+    assert pos["normals within 10 deg"] <= pos["default (stored)"] <= pos["normals within 20 deg"]
+    assert 0.0 <= doc["resampling_agreement"]["0.75 mm"] <= 1.0
+    assert "does not reproduce" not in capsys.readouterr().err
