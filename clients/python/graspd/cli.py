@@ -234,6 +234,7 @@ def _clutter_config(args: argparse.Namespace, **addresses: str):
         avoid_failed_m=args.avoid_failed_m,
         sample_above_plane_m=args.sample_above_plane_m,
         above_plane=args.above_plane.replace("-", "_"),
+        min_score=args.min_score,
         max_attempts=args.max_attempts,
         **addresses,
     )
@@ -475,6 +476,12 @@ def _add_retry_options(p: argparse.ArgumentParser) -> None:
         default=0.02,
         help="pass over plans this close (and within 20 degrees) to a grasp that failed in the "
         "round (0: never)",
+    )
+    p.add_argument(
+        "--min-score",
+        type=float,
+        default=0.5,
+        help="detect only grasps the classifier scores at least this (0-1)",
     )
     p.add_argument(
         "--sample-above-plane-m",

@@ -149,6 +149,8 @@ class ClutterConfig:
         for name in ("avoid_failed_m", "avoid_failed_rad"):
             if not getattr(self, name) >= 0.0:
                 raise InvalidArgumentError(name, f"must be at least 0, got {getattr(self, name)}")
+        if not 0.0 <= self.min_score <= 1.0:
+            raise InvalidArgumentError("min_score", f"must be in [0, 1], got {self.min_score}")
 
     def round_seed(self, index: int) -> int:
         return self.seed * 1000 + index
