@@ -117,6 +117,9 @@ def test_clutter_config_passes_the_floor_over_where_asked():
     assert after(parsed()) == [None] * 3
     assert after(parsed("--above-plane", "after-no-plan")) == [None, 0.01, 0.01]
     assert after(parsed("--above-plane", "always", "--sample-above-plane-m", "0.02")) == [0.02] * 3
+    assert parsed().min_score == 0.5 and parsed("--min-score", "0.8").min_score == 0.8
+    with pytest.raises(InvalidArgumentError, match="min_score: must be in"):
+        parsed("--min-score", "1.5")
 
 
 def test_the_runner_passes_over_plans_close_to_a_failed_grasp():
