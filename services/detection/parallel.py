@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import itertools
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
 
@@ -54,6 +54,22 @@ def process_pool(workers: int):
     return ProcessPoolExecutor(
         workers, mp_context=get_context("spawn"), initializer=_die_with_parent
     )
+
+
+def map_unordered(fn: Callable[..., T], items: list, workers: int, *args) -> Iterator[T]:
+    """fn(item, *args) for every item, yielded as each finishes: in this process, in order, for
+    one worker; else on a process pool (``process_pool``), items submitted in their order."""
+    from concurrent.futures import as_completed
+
+    n = resolve_workers(workers)
+    if n == 1:
+        for item in items:
+            yield fn(item, *args)
+        return
+    with process_pool(n) as pool:
+        futures = [pool.submit(fn, item, *args) for item in items]
+        for fut in as_completed(futures):
+            yield fut.result()
 
 
 def chunk_bounds(n: int, workers: int, min_chunk: int = 64) -> list[tuple[int, int]]:

@@ -231,20 +231,10 @@ def _map_shards(specs, out: str, workers: int, scheduler: str | None) -> Iterato
             for fut in as_completed(futures):
                 yield fut.result()
         return
-    from concurrent.futures import as_completed
+    from services.detection.parallel import map_unordered
 
-    from services.detection.parallel import process_pool, resolve_workers
-
-    n = resolve_workers(workers)
-    if n == 1:
-        for s in specs:
-            yield generate_shard(s, out)
-        return
     # Shards are submitted object by object, so a worker mostly finds its last mesh cached.
-    with process_pool(n) as pool:
-        futures = [pool.submit(generate_shard, s, out) for s in specs]
-        for fut in as_completed(futures):
-            yield fut.result()
+    yield from map_unordered(generate_shard, specs, workers, out)
 
 
 def summarize(results: list[dict]) -> dict:

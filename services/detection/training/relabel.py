@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Iterator
-from concurrent.futures import as_completed
 from dataclasses import asdict
 from pathlib import Path
 
@@ -81,17 +80,9 @@ def relabel_shard(src: str, out_dir: str, params: AntipodalParams) -> dict:
 
 
 def _map(shards: list[str], out: str, params: AntipodalParams, workers: int) -> Iterator[dict]:
-    from services.detection.parallel import process_pool, resolve_workers
+    from services.detection.parallel import map_unordered
 
-    n = resolve_workers(workers)
-    if n == 1:
-        for s in shards:
-            yield relabel_shard(s, out, params)
-        return
-    with process_pool(n) as pool:
-        futures = [pool.submit(relabel_shard, s, out, params) for s in shards]
-        for fut in as_completed(futures):
-            yield fut.result()
+    yield from map_unordered(relabel_shard, shards, workers, out, params)
 
 
 def run_relabel(
