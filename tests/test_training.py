@@ -32,10 +32,12 @@ def test_the_27_test_objects_are_graspable_light_and_never_trained_on():
     assert all(o.mass_kg is not None and o.mass_kg <= 0.5 for o in TEST_OBJECTS.values())
     assert not {o.name for o in train_objects()} & set(TEST_OBJECTS)
     from services.common.objects import load_mesh
+    from services.robot.baxter import PAD_GAP_CLOSED, PAD_GAP_OPEN
 
-    for obj in list(TEST_OBJECTS.values())[::4]:
+    for obj in TEST_OBJECTS.values():
         ext = np.sort(load_mesh(obj).bounding_box_oriented.primitive.extents)
-        assert ((ext >= 0.03) & (ext <= 0.07)).any(), obj.name
+        fits = (ext >= PAD_GAP_CLOSED + 0.002) & (ext <= PAD_GAP_OPEN - 0.002)
+        assert fits.any(), f"{obj.name}: sides {np.round(ext * 1000, 1)} mm"
 
 
 def test_unknown_object_names_are_rejected():

@@ -3,8 +3,12 @@
 This is the one place that defines the 27 test objects of the clutter benchmark: the
 detection service's training and the robot simulation both import it from services/common,
 because the services share nothing else. They are never used for training. The selection
-rule: graspable by Baxter's 3-7 cm gripper on at least one side (a bounding-box extent in
-[3, 7] cm), at most 500 g, and a household variety of boxes, cylinders and other shapes.
+rule: graspable by Baxter's 3-7 cm gripper on at least one side (an extent of the oriented
+bounding box that the pads, 30.0 mm apart closed and 71.7 mm open, span with 2 mm to spare on
+each end), at most 500 g, and a household variety of boxes, cylinders and other shapes.
+009_gelatin_box was a test object until 14 December: its sides are 29.8, 72.7 and 89.4 mm,
+so the hand can hold it in no pose (the clutter runs never removed it); 073-e_lego_duplo took
+its place and the gelatin box joined the training objects.
 Masses are the YCB object set's published figures (grams, rounded). Every object has a
 category (box, cylinder, other), as the paper's 55 BigBird objects had (26 / 16 / 13).
 
@@ -39,12 +43,14 @@ def _t(name: str, category: str, grams: float) -> tuple[str, ObjectInfo]:
 TEST_OBJECTS: dict[str, ObjectInfo] = dict(
     [
         _t("008_pudding_box", "box", 187),
-        _t("009_gelatin_box", "box", 97),
         _t("010_potted_meat_can", "box", 370),
         _t("061_foam_brick", "box", 28),
         _t("077_rubiks_cube", "box", 94),
         _t("073-a_lego_duplo", "box", 14),
         _t("073-d_lego_duplo", "box", 12),
+        # No published mass: 073-a's and 073-d's grams per cm^3 of convex hull (0.36, 0.21),
+        # averaged, times this brick's 114 cm^3.
+        _t("073-e_lego_duplo", "box", 33),
         _t("005_tomato_soup_can", "cylinder", 349),
         _t("007_tuna_fish_can", "cylinder", 171),
         _t("065-a_cups", "cylinder", 13),
@@ -78,7 +84,7 @@ _TRAIN_CATEGORIES = {
         "070-b_colored_wood_blocks",
         "073-b_lego_duplo",
         "073-c_lego_duplo",
-        "073-e_lego_duplo",
+        "009_gelatin_box",
         "073-f_lego_duplo",
         "073-g_lego_duplo",
         "062_dice",
