@@ -74,6 +74,8 @@ def test_one_short_round_end_to_end(services, tmp_path):
     attempts = [r for r in records if r["type"] == "attempt"]
     rounds = [r for r in records if r["type"] == "round"]
     assert len(rounds) == 1 and rounds[0]["objects"] == 10
+    assert set(rounds[0]["righted"]) <= set(rounds[0]["object_names"])
+    assert summary["objects_righted"] == len(rounds[0]["righted"])
     assert 1 <= len(attempts) <= int(ROUND_ATTEMPTS)
     for a in attempts:
         assert a["outcome"] in ("success", "failure", "no_feasible_plan")

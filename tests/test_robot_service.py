@@ -63,6 +63,23 @@ def test_every_rpc_and_a_scripted_grasp(served, transport):
         core.session.last_used = -1e9
 
 
+@pytest.mark.parametrize("transport", ["grpc", "http"])
+def test_reset_rights_boxes_that_landed_flat_unless_asked_to_keep_the_poses(served, transport):
+    srv, core = served
+    address = srv.grpc_address if transport == "grpc" else srv.http_url
+    with RobotClient(address, timeout_s=120) as robot:
+        # scene 1007: the potted meat can and the pudding box land on broad faces
+        righted = robot.reset(seed=1007)
+        names = {o.id: o.name for o in righted.objects}
+        assert {names[i] for i in righted.righted_object_ids} == {
+            "008_pudding_box",
+            "010_potted_meat_can",
+        }
+        kept = robot.reset(seed=1007, keep_poured_poses=True)
+        assert list(kept.righted_object_ids) == [] and len(kept.objects) == 10
+        core.session.last_used = -1e9  # leave the robot free for the other tests
+
+
 def test_a_second_driver_is_refused(served):
     srv, core = served
     with RobotClient(srv.grpc_address) as first, RobotClient(srv.http_url) as second:

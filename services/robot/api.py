@@ -132,7 +132,7 @@ class RobotCore:
             session = self._claim(msg.session_id, opening=True)
             t0 = time.perf_counter()
             try:
-                state = self.sim.reset_scene(int(msg.seed), names)
+                state = self.sim.reset_scene(int(msg.seed), names, right=not msg.keep_poured_poses)
             except InvalidArgumentError:
                 self.session = before  # a refused request opens no session
                 raise
@@ -141,6 +141,7 @@ class RobotCore:
                 session_id=session,
                 objects=self._objects(state),
                 seconds=time.perf_counter() - t0,
+                righted_object_ids=self.sim.righted,
             )
 
     def capture(self, msg: robot_pb2.CaptureRequest, deadline: Deadline):

@@ -191,10 +191,23 @@ def pour(
     step(ps.pour_s)
     pb.removeConstraint(wall_c, physicsClientId=client)
     pb.removeBody(wall_body, physicsClientId=client)
-    step(ps.settle_s)
+    settle(client, bodies, ps, physics)
+    return bodies
+
+
+def settle(
+    client: int, bodies: list[int], pour_settings: PourSettings, physics: PhysicsSettings
+) -> None:
+    """Step ``settle_s``, then on while anything moves (up to ``settle_max_s`` more), and put
+    the bodies at rest to sleep."""
+    ps = pour_settings
+    n = round(ps.settle_s / physics.time_step_s)
+    for _ in range(n):
+        pb.stepSimulation(physicsClientId=client)
     extra = 0.0
     while extra < ps.settle_max_s and moving(client, bodies, ps.rest_speed):
-        step(0.25)
+        for _ in range(round(0.25 / physics.time_step_s)):
+            pb.stepSimulation(physicsClientId=client)
         extra += 0.25
     if physics.sleeping:
         # Bodies at rest would fall asleep on their own after 2 s; do it now, so the first
@@ -204,7 +217,6 @@ def pour(
                 pb.changeDynamics(
                     b, -1, activationState=pb.ACTIVATION_STATE_SLEEP, physicsClientId=client
                 )
-    return bodies
 
 
 def body_pose(client: int, body: int) -> tuple[np.ndarray, np.ndarray]:

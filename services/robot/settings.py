@@ -105,6 +105,15 @@ class PourSettings:
     settle_s: float = 0.5  # after the walls are removed
     settle_max_s: float = 1.5  # more settling while anything still moves
     rest_speed: float = 0.01  # m/s (and rad/s x 0.1 m) below which an object is at rest
+    # The paper's manual step after the pour (services/robot/righting.py): a box or cylinder
+    # whose every side that fits the pads (with righting_margin to spare) points more than
+    # righting_max_tilt_deg from horizontal is turned over and put back on the pile, up to
+    # righting_tries times; dropped righting_clearance above what lies under it.
+    righting: bool = True
+    righting_tries: int = 2
+    righting_margin: float = 0.002
+    righting_max_tilt_deg: float = 45.0
+    righting_clearance: float = 0.005
 
 
 @dataclass(frozen=True)

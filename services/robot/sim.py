@@ -42,6 +42,7 @@ from services.robot.baxter import (
 )
 from services.robot.controller import ArmController, ExecutionOutcome, execute
 from services.robot.object_models import ObjectLibrary
+from services.robot.righting import right_objects
 from services.robot.scene import SceneObject, body_pose, in_tray, pour
 from services.robot.sensors import (
     Camera,
@@ -215,7 +216,7 @@ class RobotSim:
             seed = q
         return np.array(joints), eyes
 
-    def _build(self, names: Sequence[str], seed: int | None = None) -> None:
+    def _build(self, names: Sequence[str], seed: int | None = None, right: bool = False) -> None:
         s = self.settings
         self.world = build_world(self.client, s.layout, s.physics, s.cache_dir)
         robot = self.world.robot
@@ -224,6 +225,7 @@ class RobotSim:
         self.controller.hold_arm(self.home)
         robot.command_fingers(1.0, s.control.gripper_force_n, s.control.gripper_speed)
         self.objects = []
+        self.righted = []
         self._generation += 1
         if not names:
             return
@@ -234,12 +236,18 @@ class RobotSim:
             SceneObject(i, n, b, m)
             for i, (n, b, (m, _)) in enumerate(zip(names, bodies, models, strict=True))
         ]
+        if right:
+            self.righted = right_objects(self.client, self.objects, s.layout, s.pour, s.physics)
 
     # --- scenes ----------------------------------------------------------------------------
-    def reset_scene(self, seed: int, object_names: Sequence[str] | None = None) -> SimState:
+    def reset_scene(
+        self, seed: int, object_names: Sequence[str] | None = None, right: bool | None = None
+    ) -> SimState:
         """Pour a new scene: ``object_names`` (default: ten of the 27 test objects drawn with
-        ``seed``) dropped into a box above the tray, shaken, poured and settled. The world is
-        rebuilt from scratch, so the same seed and names give the same scene."""
+        ``seed``) dropped into a box above the tray, shaken, poured and settled; then, when
+        ``right`` (default: the pour settings' ``righting``), the paper's righting of objects
+        no hand from above can grasp (``righted`` lists their ids). The world is rebuilt from
+        scratch, so the same seed, names and righting give the same scene."""
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
             raise InvalidArgumentError("seed", f"must be an integer, got {seed!r}")
         if not 0 <= int(seed) < 2**63:
@@ -264,7 +272,9 @@ class RobotSim:
                         f"object_names[{i}]", f"unknown object {n!r} (not a test object)"
                     )
         # The pour draws from its own stream so naming objects does not change placements.
-        self._build(names, seed=np.random.SeedSequence([seed, 1]))
+        if right is None:
+            right = self.settings.pour.righting
+        self._build(names, seed=np.random.SeedSequence([seed, 1]), right=bool(right))
         self._seed = seed
         self._capture_rng = np.random.default_rng([seed, 2])
         self._sim_time = 0.0

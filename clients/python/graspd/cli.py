@@ -236,6 +236,7 @@ def _clutter_config(args: argparse.Namespace, **addresses: str):
         above_plane=args.above_plane.replace("-", "_"),
         min_score=args.min_score,
         max_attempts=args.max_attempts,
+        keep_poured_poses=args.keep_poured_poses,
         **addresses,
     )
 
@@ -253,6 +254,8 @@ def _print_summary(summary: dict) -> None:
         causes = ", ".join(f"{k} {v}" for k, v in s["failure_causes"].items() if v)
         if causes:
             print(f"  failures: {causes}")
+        if s.get("objects_righted"):
+            print(f"  turned over after the pour (paper, section V-A): {s['objects_righted']}")
 
 
 def cmd_bench_clutter(args: argparse.Namespace) -> int:
@@ -482,6 +485,12 @@ def _add_retry_options(p: argparse.ArgumentParser) -> None:
         type=float,
         default=0.5,
         help="detect only grasps the classifier scores at least this (0-1)",
+    )
+    p.add_argument(
+        "--keep-poured-poses",
+        action="store_true",
+        help="leave objects as they land; by default the robot takes the paper's step after "
+        "the pour and turns over boxes and cans that no hand from above can grasp",
     )
     p.add_argument(
         "--sample-above-plane-m",

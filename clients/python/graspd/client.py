@@ -179,9 +179,18 @@ class RobotClient(ServiceClient):
         super().__init__(*args, **kwargs)
         self.session_id = ""
 
-    def reset(self, seed: int, object_names: Sequence[str] = (), timeout_s=None):
+    def reset(
+        self,
+        seed: int,
+        object_names: Sequence[str] = (),
+        keep_poured_poses: bool = False,
+        timeout_s=None,
+    ):
         req = robot_pb2.ResetSceneRequest(
-            seed=seed, object_names=list(object_names), session_id=self.session_id
+            seed=seed,
+            object_names=list(object_names),
+            session_id=self.session_id,
+            keep_poured_poses=keep_poured_poses,
         )
         resp = self._call("ResetScene", req, robot_pb2.ResetSceneResponse, timeout_s)
         self.session_id = resp.session_id

@@ -129,6 +129,9 @@ class ClutterConfig:
     avoid_failed_m: float = 0.02
     avoid_failed_rad: float = 0.35
     same_failure_limit: int = 3
+    # The paper righted objects that landed where they could not be grasped (section V-A);
+    # the robot service does the same unless asked to keep the poses (ResetScene).
+    keep_poured_poses: bool = False
     timeout_s: float = 120.0
     retry_for_s: float = 180.0  # how long a service may be unavailable before the run fails
     round_retries: int = 3
@@ -287,7 +290,14 @@ class ClutterRunner:
         seed = c.round_seed(index)
         t_round = time.perf_counter()
         self._robot_interrupted = False
-        reset = self._retry("robot", self.robot.reset, seed, robot_state_lost_ok=True)
+        reset = self._retry(
+            "robot",
+            self.robot.reset,
+            seed,
+            (),
+            c.keep_poured_poses,
+            robot_state_lost_ok=True,
+        )
         write_atomic(self.session_path, json.dumps({"session_id": reset.session_id}))
         objects = {o.id: o.name for o in reset.objects}
         attempts: list[dict] = []
@@ -349,6 +359,7 @@ class ClutterRunner:
             "object_names": sorted(objects.values()),
             "objects_removed": successes,
             "objects_out_of_tray": len(removed),
+            "righted": [objects[i] for i in reset.righted_object_ids],
             "attempts": len(executed),
             "successes": successes,
             "no_plan_events": len(attempts) - len(executed),
@@ -527,6 +538,8 @@ def summarize(records: list[dict]) -> dict:
             "clearance_rate": successes / objects if objects else None,
             "failure_causes": {c: failures.get(c, 0) for c in CAUSES},
             "end_reasons": dict(Counter(r["end_reason"] for r in rounds)),
+            # Rounds recorded before righting existed carry no list.
+            "objects_righted": sum(len(r.get("righted", ())) for r in rounds),
             "mean_seconds": {k: sum(v) / len(v) for k, v in secs.items()},
         }
     return out

@@ -48,24 +48,28 @@ class SceneObject(_message.Message):
     def __init__(self, id: _Optional[int] = ..., name: _Optional[str] = ..., category: _Optional[str] = ..., pose: _Optional[_Union[_geometry_pb2.Pose, _Mapping]] = ..., in_tray: _Optional[bool] = ...) -> None: ...
 
 class ResetSceneRequest(_message.Message):
-    __slots__ = ("seed", "object_names", "session_id")
+    __slots__ = ("seed", "object_names", "session_id", "keep_poured_poses")
     SEED_FIELD_NUMBER: _ClassVar[int]
     OBJECT_NAMES_FIELD_NUMBER: _ClassVar[int]
     SESSION_ID_FIELD_NUMBER: _ClassVar[int]
+    KEEP_POURED_POSES_FIELD_NUMBER: _ClassVar[int]
     seed: int
     object_names: _containers.RepeatedScalarFieldContainer[str]
     session_id: str
-    def __init__(self, seed: _Optional[int] = ..., object_names: _Optional[_Iterable[str]] = ..., session_id: _Optional[str] = ...) -> None: ...
+    keep_poured_poses: bool
+    def __init__(self, seed: _Optional[int] = ..., object_names: _Optional[_Iterable[str]] = ..., session_id: _Optional[str] = ..., keep_poured_poses: _Optional[bool] = ...) -> None: ...
 
 class ResetSceneResponse(_message.Message):
-    __slots__ = ("session_id", "objects", "seconds")
+    __slots__ = ("session_id", "objects", "seconds", "righted_object_ids")
     SESSION_ID_FIELD_NUMBER: _ClassVar[int]
     OBJECTS_FIELD_NUMBER: _ClassVar[int]
     SECONDS_FIELD_NUMBER: _ClassVar[int]
+    RIGHTED_OBJECT_IDS_FIELD_NUMBER: _ClassVar[int]
     session_id: str
     objects: _containers.RepeatedCompositeFieldContainer[SceneObject]
     seconds: float
-    def __init__(self, session_id: _Optional[str] = ..., objects: _Optional[_Iterable[_Union[SceneObject, _Mapping]]] = ..., seconds: _Optional[float] = ...) -> None: ...
+    righted_object_ids: _containers.RepeatedScalarFieldContainer[int]
+    def __init__(self, session_id: _Optional[str] = ..., objects: _Optional[_Iterable[_Union[SceneObject, _Mapping]]] = ..., seconds: _Optional[float] = ..., righted_object_ids: _Optional[_Iterable[int]] = ...) -> None: ...
 
 class CaptureRequest(_message.Message):
     __slots__ = ("session_id", "mode", "noise_free")
