@@ -7,8 +7,9 @@ rule: graspable by Baxter's 3-7 cm gripper on at least one side (an extent of th
 bounding box that the pads, 30.0 mm apart closed and 71.7 mm open, span with 2 mm to spare on
 each end), at most 500 g, and a household variety of boxes, cylinders and other shapes.
 009_gelatin_box was a test object until 14 December: its sides are 29.8, 72.7 and 89.4 mm,
-so the hand can hold it in no pose (the clutter runs never removed it); 073-e_lego_duplo took
-its place and the gelatin box joined the training objects.
+none of them inside the pad gap (the clutter runs of the fifth session removed it once in 18
+draws, squeezed past the fingers' soft limit); 073-e_lego_duplo took its place and the
+gelatin box joined the training objects.
 Masses are the YCB object set's published figures (grams, rounded). Every object has a
 category (box, cylinder, other), as the paper's 55 BigBird objects had (26 / 16 / 13).
 
