@@ -44,14 +44,15 @@ def _t(name: str, category: str, grams: float) -> tuple[str, ObjectInfo]:
 TEST_OBJECTS: dict[str, ObjectInfo] = dict(
     [
         _t("008_pudding_box", "box", 187),
+        # In the gelatin box's place, so that a seed draws the same objects as before except
+        # this one. No published mass: 073-a's and 073-d's grams per cm^3 of convex hull
+        # (0.36, 0.21), averaged, times this brick's 114 cm^3.
+        _t("073-e_lego_duplo", "box", 33),
         _t("010_potted_meat_can", "box", 370),
         _t("061_foam_brick", "box", 28),
         _t("077_rubiks_cube", "box", 94),
         _t("073-a_lego_duplo", "box", 14),
         _t("073-d_lego_duplo", "box", 12),
-        # No published mass: 073-a's and 073-d's grams per cm^3 of convex hull (0.36, 0.21),
-        # averaged, times this brick's 114 cm^3.
-        _t("073-e_lego_duplo", "box", 33),
         _t("005_tomato_soup_can", "cylinder", 349),
         _t("007_tuna_fish_can", "cylinder", 171),
         _t("065-a_cups", "cylinder", 13),

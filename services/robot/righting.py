@@ -11,10 +11,13 @@ it. Here the person is a rule: such an object is taken out, turned a quarter tur
 that fits lies flat, set on top of whatever is under it and left to settle; at most ``tries``
 times, since a tuna can stood on its rim rolls back flat.
 
-Only boxes and cylinders are judged, by their oriented bounding box, because for them the box
-is the shape. Clamps, the padlock, fruit and screwdrivers have handles and parts narrower than
-their box (a clamp's box is 36 x 122 x 165 mm, yet its handle fits the hand lying flat), so
-their box says nothing about where a hand can close, and they stay as they land.
+Only boxes and cylinders that collide as one convex hull are judged, by their oriented
+bounding box, because for them the box is the shape. The decomposed objects are not: clamps,
+the padlock and screwdrivers have handles and parts narrower than their box (a clamp's box is
+36 x 122 x 165 mm, yet its handle fits the hand lying flat), and the cups taper (065-d_cups'
+box is 69 x 70 x 71 mm, yet the hand closes on it upright below the rim, 9 removals in 12 in
+the fifth session's active run), so their box says nothing about where a hand can close, and
+they stay as they land.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import pybullet as pb
 
 from services.common.objects import TEST_OBJECTS
 from services.robot.baxter import PAD_GAP_CLOSED, PAD_GAP_OPEN
-from services.robot.object_models import ObjectModel
+from services.robot.object_models import DECOMPOSED, ObjectModel
 from services.robot.scene import SceneObject, body_transform, in_tray, settle
 from services.robot.settings import LayoutSettings, PhysicsSettings, PourSettings
 
@@ -144,6 +147,7 @@ def right_objects(
         o
         for o in objects
         if TEST_OBJECTS[o.name].category in JUDGED_CATEGORIES
+        and o.name not in DECOMPOSED
         and in_tray(body_transform(client, o.body)[:3, 3], layout)
     ]
     geometry = {o.object_id: sides(o.model, ps.righting_margin) for o in judged}
