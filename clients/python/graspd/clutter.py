@@ -89,11 +89,11 @@ class ClutterConfig:
     # until the pads had torsional friction: before, 2 of 21 grasps measured 3-4 cm wide held
     # in trial rounds, long thin objects pivoting out between two point contacts; with it,
     # lone bananas held 15 of 16 grasps, most of them 3.1-4.0 cm.) 3.4-6.6 cm (4 mm inside
-    # the pads' 30.0-71.7 mm gap at either end) was measured too: in docs/clutter/passive,
-    # active_floor_sampled and the two *_previous_net runs, grasps measured 3.0-3.4 cm held
-    # 35 of 60 and 6.6-7.0 cm 46 of 71, those between 536 of 626, but over whole runs the
-    # narrower range did not pay (README: the plans it removed were on objects whose other
-    # grasps failed about as often).
+    # the pads' 30.0-71.7 mm gap at either end) was measured too: in
+    # docs/clutter/passive_gelatin_box, active_floor_sampled and the two *_previous_net runs,
+    # grasps measured 3.0-3.4 cm held 35 of 60 and 6.6-7.0 cm 46 of 71, those between 536 of
+    # 626, but over whole runs the narrower range did not pay (README: the plans it removed
+    # were on objects whose other grasps failed about as often).
     min_aperture_m: float = 0.03
     max_aperture_m: float = 0.07
     hand: tuple[tuple[str, float], ...] = (
