@@ -7,8 +7,15 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from services.common.transforms import quaternions_from_rotations
 from services.robot.object_models import ObjectModel
-from services.robot.righting import graspable_from_above, right_objects, sides, turned_over
+from services.robot.righting import (
+    aligning_rotation,
+    graspable_from_above,
+    right_objects,
+    sides,
+    turned_over,
+)
 from services.robot.scene import body_transform, settle
 from services.robot.settings import SimSettings
 from services.robot.sim import RobotSim
@@ -57,6 +64,14 @@ def test_sides_that_all_fit_or_none_need_no_turning():
     assert not gelatin.fits.any() and turned_over(np.eye(3), gelatin) is None
 
 
+@pytest.mark.parametrize("a", [(0, 0, -1.0), (1.0, 0, 0), (0.6, 0, 0.8), (0, 0, 1.0)])
+def test_the_aligning_rotation_is_a_proper_rotation_onto_the_target(a):
+    a = np.asarray(a)
+    r = aligning_rotation(a, np.array([0.0, 0.0, 1.0]))
+    assert np.allclose(r @ a, [0, 0, 1], atol=1e-9)
+    assert np.allclose(r @ r.T, np.eye(3), atol=1e-9) and np.isclose(np.linalg.det(r), 1.0)
+
+
 @pytest.fixture(scope="module")
 def sim(tmp_path_factory):
     with RobotSim(SimSettings(cache_dir=tmp_path_factory.mktemp("robot_cache"))) as s:
@@ -67,13 +82,7 @@ def _lay_flat(sim, obj) -> None:
     """Put the object on the tray floor with its fitting side pointing straight up."""
     s = sides(obj.model, 0.002)
     fit = int(np.flatnonzero(s.fits)[0])
-    # rotation whose image of the fitting axis is +z
-    a = s.axes[:, fit]
-    v = np.cross(a, [0, 0, 1.0])
-    k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    r = np.eye(3) + k + k @ k / (1 + a[2])
-    from services.common.transforms import quaternions_from_rotations
-
+    r = aligning_rotation(s.axes[:, fit], np.array([0.0, 0.0, 1.0]))
     lay = sim.settings.layout
     z = lay.tray_floor_top_z - (obj.model.hull_points @ r.T)[:, 2].min() + 0.002
     xy = np.asarray(lay.tray_center_xy)

@@ -28,6 +28,7 @@ import numpy as np
 import pybullet as pb
 
 from services.common.objects import TEST_OBJECTS
+from services.common.transforms import quaternions_from_rotations
 from services.robot.baxter import PAD_GAP_CLOSED, PAD_GAP_OPEN
 from services.robot.object_models import DECOMPOSED, ObjectModel
 from services.robot.scene import SceneObject, body_transform, in_tray, settle
@@ -76,10 +77,10 @@ def turned_over(rotation: np.ndarray, s: Sides) -> np.ndarray | None:
     up = rotation @ s.axes[:, up_axis]
     if up[2] < 0:
         up = -up
-    return _align(up, np.array([0.0, 0.0, 1.0])) @ rotation
+    return aligning_rotation(up, np.array([0.0, 0.0, 1.0])) @ rotation
 
 
-def _align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def aligning_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The smallest rotation taking unit vector a onto unit vector b."""
     v = np.cross(a, b)
     c = float(np.dot(a, b))
@@ -96,8 +97,6 @@ def _align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _quaternion(rotation: np.ndarray) -> list[float]:
-    from services.common.transforms import quaternions_from_rotations
-
     return [float(v) for v in quaternions_from_rotations(rotation[None])[0]]
 
 
