@@ -132,7 +132,10 @@ class RobotCore:
             session = self._claim(msg.session_id, opening=True)
             t0 = time.perf_counter()
             try:
-                state = self.sim.reset_scene(int(msg.seed), names, right=not msg.keep_poured_poses)
+                # keep_poured_poses opts out; otherwise the sim's own setting decides.
+                state = self.sim.reset_scene(
+                    int(msg.seed), names, right=False if msg.keep_poured_poses else None
+                )
             except InvalidArgumentError:
                 self.session = before  # a refused request opens no session
                 raise

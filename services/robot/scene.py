@@ -201,13 +201,15 @@ def settle(
     """Step ``settle_s``, then on while anything moves (up to ``settle_max_s`` more), and put
     the bodies at rest to sleep."""
     ps = pour_settings
-    n = round(ps.settle_s / physics.time_step_s)
-    for _ in range(n):
-        pb.stepSimulation(physicsClientId=client)
+
+    def step(seconds: float) -> None:
+        for _ in range(round(seconds / physics.time_step_s)):
+            pb.stepSimulation(physicsClientId=client)
+
+    step(ps.settle_s)
     extra = 0.0
     while extra < ps.settle_max_s and moving(client, bodies, ps.rest_speed):
-        for _ in range(round(0.25 / physics.time_step_s)):
-            pb.stepSimulation(physicsClientId=client)
+        step(0.25)
         extra += 0.25
     if physics.sleeping:
         # Bodies at rest would fall asleep on their own after 2 s; do it now, so the first
