@@ -7,6 +7,8 @@ import logging
 import sys
 from collections.abc import Callable
 
+from pydantic import ValidationError
+
 from services.common.server import ServerSettings, ServiceServer, serve_forever
 
 
@@ -34,7 +36,13 @@ def run_service(
         )
     args = p.parse_args(argv)
     overrides = {k: v for k, v in vars(args).items() if v is not None}
-    settings = settings_cls(**overrides)
+    try:
+        settings = settings_cls(**overrides)
+    except ValidationError as exc:
+        for err in exc.errors():
+            field = ".".join(str(part) for part in err["loc"])
+            print(f"graspd {name}: --{field.replace('_', '-')}: {err['msg']}", file=sys.stderr)
+        return 2
     logging.basicConfig(
         level=getattr(logging, settings.log_level.upper(), logging.INFO),
         format=f"%(asctime)s {name} %(levelname)s %(name)s: %(message)s",
