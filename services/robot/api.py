@@ -17,6 +17,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from pydantic_settings import SettingsConfigDict
@@ -32,6 +33,7 @@ from services.common.errors import (
 from services.common.objects import TEST_OBJECTS
 from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
 from services.common.transforms import quaternions_from_rotations
+from services.robot.settings import SensorSettings, SimSettings
 from services.robot.sim import GraspPlan, RobotSim, SimState
 
 FULL_NAME = robot_pb2.DESCRIPTOR.services_by_name["RobotService"].full_name
@@ -56,6 +58,9 @@ class RobotSettings(ServerSettings):
     http_port: int = 8053
     lease_s: float = 60.0  # a session idle this long may be taken over
     grpc_workers: int = 4
+    # What the depth sensors see of an object (settings.SensorSettings.surface): the visual
+    # mesh, or the collision parts that the fingers meet.
+    sensor_surface: Literal["visual", "collision"] = "visual"
 
 
 @dataclass
@@ -65,8 +70,9 @@ class _Session:
 
 
 class RobotCore:
-    def __init__(self, lease_s: float = 60.0) -> None:
+    def __init__(self, lease_s: float = 60.0, sim_settings: SimSettings | None = None) -> None:
         self.sim: RobotSim | None = None
+        self.sim_settings = sim_settings
         self.lease_s = lease_s
         self.lock = threading.Lock()  # held by every call that touches the simulation
         self.changing = threading.Lock()  # held by the state-changing call in progress
@@ -74,7 +80,7 @@ class RobotCore:
         self.seed: int | None = None
 
     def load(self) -> None:
-        self.sim = RobotSim()
+        self.sim = RobotSim(self.sim_settings)
 
     def close(self) -> None:
         if self.sim is not None:
@@ -323,7 +329,8 @@ def robot_service(core: RobotCore) -> ServiceDef:
 
 
 def build_server(settings: RobotSettings) -> ServiceServer:
-    core = RobotCore(settings.lease_s)
+    sim_settings = SimSettings(sensors=SensorSettings(surface=settings.sensor_surface))
+    core = RobotCore(settings.lease_s, sim_settings)
     server = ServiceServer(robot_service(core), settings)
     server.on_stop = core.close
     return server

@@ -19,9 +19,11 @@ pose is the mesh's pose.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import os
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,6 +73,33 @@ class ObjectModel:
     def hull_points(self) -> np.ndarray:
         """All collision vertices stacked: a cheap support set for heights and extents."""
         return np.concatenate(self.hulls)
+
+    @functools.cached_property
+    def collision_mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """The collision parts as one triangle soup (vertices, faces), faces outward: the
+        surface the fingers meet, for sensors that should see it."""
+        return hull_triangles(self.hulls)
+
+
+def hull_triangles(hulls: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Convex hulls of point sets as one (V, 3) float64, (F, 3) int32 mesh, every face wound
+    counter-clockwise seen from outside its part. The parts may overlap: a ray's first hit
+    on any of them is still the union's surface."""
+    from scipy.spatial import ConvexHull
+
+    verts, faces, offset = [], [], 0
+    for points in hulls:
+        pts = np.asarray(points, dtype=np.float64)
+        hull = ConvexHull(pts)
+        tri = hull.simplices.copy()
+        a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+        # qhull's outward normals (equations) decide the winding.
+        flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
+        tri[flip] = tri[flip][:, ::-1]
+        verts.append(pts)
+        faces.append(tri + offset)
+        offset += len(pts)
+    return np.concatenate(verts), np.concatenate(faces).astype(np.int32)
 
 
 def mesh_key(vertices: np.ndarray, faces: np.ndarray, params: dict) -> str:

@@ -170,6 +170,9 @@ class CameraSettings:
     max_depth: float = 3.5
 
 
+SENSOR_SURFACES = ("visual", "collision")
+
+
 @dataclass(frozen=True)
 class SensorSettings:
     """The two static sensors at the waist and the wrist sensor's active trajectory."""
@@ -196,6 +199,23 @@ class SensorSettings:
     tsdf_block_count: int = 8_000  # a 10-object tray uses ~2,300 blocks of 8^3 x 3 mm; 33 MB
     tsdf_weight_threshold: float = 2.0  # frames a voxel must be seen in to be extracted
     visibility_tolerance: float = 0.01  # a point is seen by a frame within this of its depth
+    # What the sensors see of an object: "visual", the YCB mesh, or "collision", the convex
+    # parts that pybullet makes the fingers meet. The two differ where V-HACD fills a
+    # concavity: 1-5% of a lone clamp's noise-free mesh cloud lies more than 3 mm inside its
+    # parts. Seeing the parts was meant to stop GPD planning on a surface the pads never
+    # reach (the large clamp was 30 of the active benchmark's 39 drops), but on seed 1 it
+    # lowered grasp success from 75% to 69% passive and from 78% to 68% active (clearance
+    # 77% -> 79%, 83% -> 82%; docs/clutter/*_collision_surface): grasps that closed with
+    # no object between both pads rose from 5 to 13 and from 17 to 57, in one replayed
+    # round 13 times on the large clamp, the fingers closing to their 30 mm stop with one
+    # pad touching it. So the sensors see the mesh, as real ones see the object.
+    surface: str = "visual"
+
+    def __post_init__(self) -> None:
+        if self.surface not in SENSOR_SURFACES:
+            raise ValueError(
+                f"sensors.surface must be one of {SENSOR_SURFACES}, got {self.surface!r}"
+            )
 
 
 @dataclass(frozen=True)

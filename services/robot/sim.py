@@ -313,7 +313,12 @@ class RobotSim:
             p, q = body_pose(self.client, o.body)
             r = pose_from(p, np.eye(3))
             r[:3, :3] = np.asarray(pb.getMatrixFromQuaternion(q.tolist())).reshape(3, 3)
-            meshes.append((o.model.vertices @ r[:3, :3].T + r[:3, 3], o.model.faces))
+            vertices, faces = (
+                (o.model.vertices, o.model.faces)
+                if self.settings.sensors.surface == "visual"
+                else o.model.collision_mesh
+            )
+            meshes.append((vertices @ r[:3, :3].T + r[:3, 3], faces))
         return RayCaster(meshes)
 
     def _crop(self) -> tuple[np.ndarray, np.ndarray]:
