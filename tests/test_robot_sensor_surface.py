@@ -39,10 +39,13 @@ def test_hull_triangles_wind_every_part_outward():
     assert np.all(np.einsum("ij,ij->i", normals, (a + b + c) / 3 - centre) > 0)
 
 
-def test_an_unknown_surface_is_refused_with_the_field_named(capsys):
+def test_an_unknown_surface_is_refused_with_the_field_named(capsys, monkeypatch):
     with pytest.raises(ValueError, match=r"sensors\.surface"):
         SensorSettings(surface="mesh")
     assert robot_main(["--sensor-surface", "mesh"]) == 2
+    assert "--sensor-surface: Input should be 'visual' or 'collision'" in capsys.readouterr().err
+    monkeypatch.setenv("GRASPD_ROBOT_SENSOR_SURFACE", "mesh")
+    assert robot_main([]) == 2  # from the environment: refused before anything starts
     assert "--sensor-surface" in capsys.readouterr().err
 
 

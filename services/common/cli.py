@@ -19,7 +19,10 @@ def run_service(
     argv: list[str] | None = None,
 ) -> int:
     """Parse flags named after the settings' fields (--grpc-port for grpc_port), start, serve."""
-    defaults = settings_cls()
+    try:
+        defaults = settings_cls()  # reads the environment
+    except ValidationError as exc:
+        return _invalid(name, exc)
     p = argparse.ArgumentParser(
         prog=f"python -m services.{name}",
         description=f"graspd {name} service (gRPC + HTTP). Environment variables "
@@ -39,10 +42,7 @@ def run_service(
     try:
         settings = settings_cls(**overrides)
     except ValidationError as exc:
-        for err in exc.errors():
-            field = ".".join(str(part) for part in err["loc"])
-            print(f"graspd {name}: --{field.replace('_', '-')}: {err['msg']}", file=sys.stderr)
-        return 2
+        return _invalid(name, exc)
     logging.basicConfig(
         level=getattr(logging, settings.log_level.upper(), logging.INFO),
         format=f"%(asctime)s {name} %(levelname)s %(name)s: %(message)s",
@@ -58,3 +58,11 @@ def run_service(
         flush=True,
     )
     return serve_forever(server)
+
+
+def _invalid(name: str, exc: ValidationError) -> int:
+    """One line per bad setting, naming its flag; the exit status for bad usage."""
+    for err in exc.errors():
+        field = ".".join(str(part) for part in err["loc"])
+        print(f"graspd {name}: --{field.replace('_', '-')}: {err['msg']}", file=sys.stderr)
+    return 2
