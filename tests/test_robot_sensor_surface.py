@@ -1,4 +1,4 @@
-"""What the sensors see of an object: its collision parts (the default) or its visual mesh."""
+"""What the sensors see of an object: its visual mesh (the default) or its collision parts."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from services.robot.__main__ import main as robot_main
+from services.robot.api import RobotSettings
 from services.robot.object_models import hull_triangles
 from services.robot.scene import body_transform
 from services.robot.settings import SensorSettings, SimSettings
@@ -37,6 +38,11 @@ def test_hull_triangles_wind_every_part_outward():
     a, b, c = (vertices[first[:, i]] for i in range(3))
     normals = np.cross(b - a, c - a)
     assert np.all(np.einsum("ij,ij->i", normals, (a + b + c) / 3 - centre) > 0)
+
+
+def test_the_sensors_see_the_mesh_unless_asked():
+    assert SensorSettings().surface == "visual"
+    assert RobotSettings().sensor_surface == "visual"
 
 
 def test_an_unknown_surface_is_refused_with_the_field_named(capsys, monkeypatch):
