@@ -27,9 +27,9 @@ def test_hull_triangles_wind_every_part_outward():
     inner = rng.uniform(0.2, 0.8, size=(20, 3)) * [1, 2, 3]
     shifted = cube + np.array([0.5, 0.0, 0.0])
     vertices, faces = hull_triangles([np.vstack([cube, inner]), shifted])
-    assert faces.dtype == np.int32 and vertices.shape == (16 + 20, 3)
-    first = faces[faces.max(axis=1) < 28]
-    second = faces[faces.min(axis=1) >= 28]
+    assert faces.dtype == np.int32 and vertices.shape == (16, 3)  # the parts' corners
+    first = faces[faces.max(axis=1) < 8]
+    second = faces[faces.min(axis=1) >= 8]
     assert len(first) + len(second) == len(faces)
     # Outward winding: each closed part's signed volume is its volume, never negative.
     assert signed_volume(vertices, first) == pytest.approx(6.0)

@@ -82,23 +82,17 @@ class ObjectModel:
 
 
 def hull_triangles(hulls: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Convex hulls of point sets as one (V, 3) float64, (F, 3) int32 mesh, every face wound
-    counter-clockwise seen from outside its part. The parts may overlap: a ray's first hit
-    on any of them is still the union's surface."""
-    from scipy.spatial import ConvexHull
+    """Convex hulls of point sets as one (V, 3) float64, (F, 3) int32 mesh, each part's faces
+    wound outward, as write_hulls_obj writes them for pybullet. The parts may overlap: a
+    ray's first hit on any of them is still the union's surface."""
+    import trimesh
 
     verts, faces, offset = [], [], 0
     for points in hulls:
-        pts = np.asarray(points, dtype=np.float64)
-        hull = ConvexHull(pts)
-        tri = hull.simplices.copy()
-        a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
-        # qhull's outward normals (equations) decide the winding.
-        flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
-        tri[flip] = tri[flip][:, ::-1]
-        verts.append(pts)
-        faces.append(tri + offset)
-        offset += len(pts)
+        hull = trimesh.convex.convex_hull(np.asarray(points, dtype=np.float64))
+        verts.append(np.asarray(hull.vertices, dtype=np.float64))
+        faces.append(np.asarray(hull.faces) + offset)
+        offset += len(hull.vertices)
     return np.concatenate(verts), np.concatenate(faces).astype(np.int32)
 
 
