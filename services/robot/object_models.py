@@ -83,7 +83,7 @@ class ObjectModel:
 
 def hull_triangles(hulls: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Convex hulls of point sets as one (V, 3) float64, (F, 3) int32 mesh, each part's faces
-    wound outward, as write_hulls_obj writes them for pybullet. The parts may overlap: a
+    wound outward (write_hulls_obj writes each part so for pybullet). The parts may overlap: a
     ray's first hit on any of them is still the union's surface."""
     import trimesh
 
@@ -171,16 +171,14 @@ def read_hulls_obj(text: str) -> list[np.ndarray]:
 
 def write_hulls_obj(hulls: list[np.ndarray], key: str) -> str:
     """An OBJ with one ``o`` group per convex part; pybullet loads it as a compound of hulls."""
-    import trimesh
-
     lines = [f"# graspd convex collision hulls, key {key}"]
     offset = 1
     for i, pts in enumerate(hulls):
-        hull = trimesh.convex.convex_hull(pts)
+        vertices, faces = hull_triangles([pts])
         lines.append(f"o hull_{i}")
-        lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in hull.vertices]
-        lines += [f"f {a + offset} {b + offset} {c + offset}" for a, b, c in hull.faces]
-        offset += len(hull.vertices)
+        lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in vertices]
+        lines += [f"f {a + offset} {b + offset} {c + offset}" for a, b, c in faces]
+        offset += len(vertices)
     return "\n".join(lines) + "\n"
 
 
