@@ -93,3 +93,19 @@ def test_a_call_outliving_the_grace_period_does_not_keep_the_process_alive(tmp_p
     assert gone < 15, f"the process took {gone:.1f} s to exit after SIGTERM"
     assert "done" not in result or result["done"] > killed + gone
     assert "exiting anyway" in (tmp_path / "d.log").read_text()
+
+
+def test_free_ports_lie_below_the_ephemeral_range_and_are_not_repeated():
+    """An outgoing connection's local port comes from the ephemeral range; a port chosen
+    there for a child service can be taken before the child binds it (seen in CI)."""
+    import socket
+
+    from graspd.processes import _ephemeral_range, free_port
+
+    low, _ = _ephemeral_range()
+    ports = [free_port() for _ in range(20)]
+    assert len(set(ports)) == len(ports)
+    assert all(p < low for p in ports)
+    for port in ports:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", port))  # free, as promised

@@ -47,10 +47,46 @@ def percentiles(seconds: list[float]) -> dict[str, float | None]:
     }
 
 
+_LOWEST_PORT = 10000
+_handed_out: set[int] = set()
+
+
+def _ephemeral_range() -> tuple[int, int]:
+    try:
+        low, high = Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()
+        return int(low), int(high)
+    except (OSError, ValueError):
+        return 32768, 60999  # Linux's default
+
+
 def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    """A loopback port that nothing listens on, chosen below the kernel's ephemeral range.
+
+    Why not below: a port the kernel hands out for bind(0) comes from the same range as the
+    local ports of outgoing connections, so between choosing it and the child binding it, any
+    connection (a readiness poll, a gRPC channel) may take it, and the child fails with
+    "address already in use". Ports below the range are only ever taken by explicit binds.
+    The scan starts at an offset from the pid so that concurrent test processes spread out,
+    and never hands out the same port twice in one process."""
+    low, _ = _ephemeral_range()
+    if low - _LOWEST_PORT < 1000:  # an unusual kernel set-up: fall back to the kernel's pick
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            return s.getsockname()[1]
+    span = low - _LOWEST_PORT
+    start = (os.getpid() * 97) % span
+    for i in range(span):
+        port = _LOWEST_PORT + (start + i) % span
+        if port in _handed_out:
+            continue
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+        _handed_out.add(port)
+        return port
+    raise RuntimeError(f"no free loopback port in {_LOWEST_PORT}-{low - 1}")
 
 
 class ServiceProcess(NamedTuple):
