@@ -17,7 +17,6 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from pydantic_settings import SettingsConfigDict
@@ -33,7 +32,7 @@ from services.common.errors import (
 from services.common.objects import TEST_OBJECTS
 from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
 from services.common.transforms import quaternions_from_rotations
-from services.robot.settings import SensorSettings, SimSettings
+from services.robot.settings import SensorSettings, SensorSurface, SimSettings
 from services.robot.sim import GraspPlan, RobotSim, SimState
 
 FULL_NAME = robot_pb2.DESCRIPTOR.services_by_name["RobotService"].full_name
@@ -60,7 +59,7 @@ class RobotSettings(ServerSettings):
     grpc_workers: int = 4
     # What the depth sensors see of an object (settings.SensorSettings.surface): the visual
     # mesh, or the collision parts that the fingers meet.
-    sensor_surface: Literal["visual", "collision"] = "visual"
+    sensor_surface: SensorSurface = "visual"
 
 
 @dataclass

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal, get_args
 
 
 def default_cache_dir() -> Path:
@@ -170,7 +171,9 @@ class CameraSettings:
     max_depth: float = 3.5
 
 
-SENSOR_SURFACES = ("visual", "collision")
+# What the sensors see of an object; the robot service's --sensor-surface flag takes the same names.
+SensorSurface = Literal["visual", "collision"]
+SENSOR_SURFACES: tuple[str, ...] = get_args(SensorSurface)
 
 
 @dataclass(frozen=True)
@@ -209,7 +212,7 @@ class SensorSettings:
     # no object between both pads rose from 5 to 13 and from 17 to 57, in one replayed
     # round 13 times on the large clamp, the fingers closing to their 30 mm stop with one
     # pad touching it. So the sensors see the mesh, as real ones see the object.
-    surface: str = "visual"
+    surface: SensorSurface = "visual"
 
     def __post_init__(self) -> None:
         if self.surface not in SENSOR_SURFACES:
