@@ -19,6 +19,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
 from graspd import wire
@@ -32,7 +33,7 @@ from services.common.errors import (
 from services.common.objects import TEST_OBJECTS
 from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
 from services.common.transforms import quaternions_from_rotations
-from services.robot.settings import SensorSettings, SensorSurface, SimSettings
+from services.robot.settings import PhysicsSettings, SensorSettings, SensorSurface, SimSettings
 from services.robot.sim import GraspPlan, RobotSim, SimState
 
 FULL_NAME = robot_pb2.DESCRIPTOR.services_by_name["RobotService"].full_name
@@ -60,6 +61,9 @@ class RobotSettings(ServerSettings):
     # What the depth sensors see of an object (settings.SensorSettings.surface): the visual
     # mesh, or the collision parts that the fingers meet.
     sensor_surface: SensorSurface = "visual"
+    # The finger pads' lateral friction (settings.PhysicsSettings.finger_lateral_friction;
+    # Bullet multiplies it by the object's at every contact).
+    pad_friction: float = Field(default=PhysicsSettings.finger_lateral_friction, gt=0.0, le=10.0)
 
 
 @dataclass
@@ -327,9 +331,16 @@ def robot_service(core: RobotCore) -> ServiceDef:
     )
 
 
+def sim_settings_for(settings: RobotSettings) -> SimSettings:
+    """The simulation the service's flags ask for; every other number as settings.py has it."""
+    return SimSettings(
+        physics=PhysicsSettings(finger_lateral_friction=settings.pad_friction),
+        sensors=SensorSettings(surface=settings.sensor_surface),
+    )
+
+
 def build_server(settings: RobotSettings) -> ServiceServer:
-    sim_settings = SimSettings(sensors=SensorSettings(surface=settings.sensor_surface))
-    core = RobotCore(settings.lease_s, sim_settings)
+    core = RobotCore(settings.lease_s, sim_settings_for(settings))
     server = ServiceServer(robot_service(core), settings)
     server.on_stop = core.close
     return server
