@@ -62,7 +62,7 @@ def _ephemeral_range() -> tuple[int, int]:
 def free_port() -> int:
     """A loopback port that nothing listens on, chosen below the kernel's ephemeral range.
 
-    Why not below: a port the kernel hands out for bind(0) comes from the same range as the
+    Why below it: a port the kernel hands out for bind(0) comes from the same range as the
     local ports of outgoing connections, so between choosing it and the child binding it, any
     connection (a readiness poll, a gRPC channel) may take it, and the child fails with
     "address already in use". Ports below the range are only ever taken by explicit binds.
