@@ -3,6 +3,8 @@
 graspd demo                     start the three services, clear one tray (active), stop them
 graspd demo-scan                detection on a real scan (or a synthetic scene), best first
 graspd bench clutter            the paper's clutter-removal protocol against running services
+graspd bench summarize DIR...   recorded runs (different seeds) pooled, with 95% intervals
+graspd bench compare A B        two recorded runs on the same seeds, paired difference
 graspd candidates SCAN.pcd      grasp candidates of a point-cloud file, as a table or JSON
 graspd detect SCAN.pcd          scored grasps, in-process or via --server; --json, --png
 """
@@ -251,6 +253,12 @@ def _print_summary(summary: dict) -> None:
             f"grasp success rate {'-' if rate is None else f'{100 * rate:.0f}%'}, "
             f"cleared {'-' if clear is None else f'{100 * clear:.0f}%'}"
         )
+        ci_s, ci_c = s.get("grasp_success_rate_ci95"), s.get("clearance_rate_ci95")
+        if ci_s and ci_c:
+            print(
+                f"  95% intervals over rounds: success {100 * ci_s[0]:.0f}-{100 * ci_s[1]:.0f}%, "
+                f"cleared {100 * ci_c[0]:.0f}-{100 * ci_c[1]:.0f}% (seeds {s['runner_seeds']})"
+            )
         causes = ", ".join(f"{k} {v}" for k, v in s["failure_causes"].items() if v)
         if causes:
             print(f"  failures: {causes}")
@@ -282,6 +290,64 @@ def cmd_bench_clutter(args: argparse.Namespace) -> int:
         print(
             f"results: {Path(args.out) / 'results.jsonl'}, chart: {Path(args.out) / 'summary.png'}"
         )
+    return 0
+
+
+def _recorded_run(folder: str, field: str) -> list[dict]:
+    from graspd.clutter import read_results
+
+    path = Path(folder) / "results.jsonl"
+    if not path.is_file():
+        raise InvalidArgumentError(field, f"{path} does not exist (not a clutter run's folder)")
+    try:
+        records = read_results(path)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InvalidArgumentError(field, f"{path} is not JSON lines: {exc}") from exc
+    if not any(r.get("type") == "round" for r in records):
+        raise InvalidArgumentError(field, f"{path} holds no finished round")
+    return records
+
+
+def cmd_bench_summarize(args: argparse.Namespace) -> int:
+    from graspd.clutter import summarize, summary_png
+    from graspd.clutter_stats import check_disjoint
+
+    runs = {folder: _recorded_run(folder, "runs") for folder in args.runs}
+    check_disjoint(runs)
+    summary = summarize([r for records in runs.values() for r in records])
+    if args.png:
+        summary_png(summary, Path(args.png))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        _print_summary(summary)
+    return 0
+
+
+def cmd_bench_compare(args: argparse.Namespace) -> int:
+    from graspd.clutter_stats import paired_difference, round_totals
+
+    diff = paired_difference(
+        round_totals(_recorded_run(args.a, "a")), round_totals(_recorded_run(args.b, "b"))
+    )
+    if not any(d["rounds"] for d in diff.values()):
+        raise InvalidArgumentError("b", f"{args.a} and {args.b} share no round (same --seed?)")
+    if args.json:
+        print(json.dumps(diff))
+        return 0
+    for scenario, d in diff.items():
+        print(f"{scenario}: {d['rounds']} round(s) in both")
+        for name in ("grasp_success_rate", "clearance_rate"):
+            e = d[name]
+            if e["difference"] is None:
+                print(f"  {name}: -")
+                continue
+            ci = e["difference_ci95"]
+            span = f" [95%: {100 * ci[0]:+.1f}, {100 * ci[1]:+.1f}]" if ci else ""
+            print(
+                f"  {name}: A {100 * e['a']:.1f}%, B {100 * e['b']:.1f}%, "
+                f"A - B {100 * e['difference']:+.1f} points{span}"
+            )
     return 0
 
 
@@ -548,6 +614,22 @@ def build_parser() -> argparse.ArgumentParser:
     clutter.add_argument("--robot", default="127.0.0.1:50053")
     clutter.add_argument("--json", action="store_true", help="print the summary as one object")
     clutter.set_defaults(fn=cmd_bench_clutter)
+
+    pooled = bench.add_parser(
+        "summarize", help="one summary of recorded clutter runs (different seeds), with intervals"
+    )
+    pooled.add_argument("runs", nargs="+", help="folders holding a results.jsonl each")
+    pooled.add_argument("--json", action="store_true", help="print the summary as one object")
+    pooled.add_argument("--png", help="also write the chart here")
+    pooled.set_defaults(fn=cmd_bench_summarize)
+
+    compare = bench.add_parser(
+        "compare", help="run A minus run B on the rounds both recorded (same seeds), paired"
+    )
+    compare.add_argument("a", help="folder holding run A's results.jsonl")
+    compare.add_argument("b", help="folder holding run B's results.jsonl")
+    compare.add_argument("--json", action="store_true", help="print the comparison as one object")
+    compare.set_defaults(fn=cmd_bench_compare)
 
     cand = sub.add_parser("candidates", help="grasp candidates of a point-cloud file")
     _scan_arguments(cand)

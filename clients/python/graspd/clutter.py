@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from graspd.client import DetectionClient, PlannerClient, RobotClient
+from graspd.clutter_stats import rate_intervals, round_key, round_totals
 from graspd.v1 import detection_pb2, planning_pb2, robot_pb2
 from services.common.errors import InvalidArgumentError
 from services.common.files import write_atomic
@@ -509,15 +510,20 @@ def _position_approach(grasp: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def summarize(records: list[dict]) -> dict:
-    """The paper's results table per scenario, from the recorded rounds and attempts."""
+    """The paper's results table per scenario, from the recorded rounds and attempts (of one
+    run, or of several with different seeds pooled), with 95% intervals from resampling the
+    rounds (clutter_stats.py)."""
     out: dict[str, dict] = {}
+    totals = round_totals(records)
     for scenario in sorted({r["scenario"] for r in records}):
         rounds = [r for r in records if r["type"] == "round" and r["scenario"] == scenario]
-        done = {r["round"] for r in rounds}
+        # Keyed by round seed, so that pooled runs (graspd bench summarize) do not mix one
+        # run's unfinished round into another's finished round of the same index.
+        done = {round_key(r) for r in rounds}
         attempts = [
             r
             for r in records
-            if r["type"] == "attempt" and r["scenario"] == scenario and r["round"] in done
+            if r["type"] == "attempt" and r["scenario"] == scenario and round_key(r) in done
         ]
         executed = [a for a in attempts if a["outcome"] != "no_feasible_plan"]
         successes = sum(a["outcome"] == "success" for a in executed)
@@ -536,6 +542,8 @@ def summarize(records: list[dict]) -> dict:
             "failures": len(executed) - successes,
             "grasp_success_rate": successes / len(executed) if executed else None,
             "clearance_rate": successes / objects if objects else None,
+            **rate_intervals([t for t in totals if t.scenario == scenario]),
+            "runner_seeds": sorted({round_key(r) // 1000 for r in rounds}),
             "failure_causes": {c: failures.get(c, 0) for c in CAUSES},
             "end_reasons": dict(Counter(r["end_reason"] for r in rounds)),
             # Rounds recorded before righting existed carry no list.
