@@ -148,6 +148,15 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     assert main([*args, "--json"]) == 0
     mirrored = json.loads(capsys.readouterr().out)
     assert mirrored["mirror_average"] and mirrored["examples"] == doc["examples"]
+    # intervals over the views, and a net against itself differs by nothing
+    lo, hi = doc["accuracy_ci95"]
+    assert lo <= doc["accuracy"] <= hi
+    assert doc["clusters"] == len(set(zip(test.objects, test.views, strict=True)))
+    assert main([*args[:-1], "--baseline", str(weights), "--bootstrap", "50", "--json"]) == 0
+    paired = json.loads(capsys.readouterr().out)["baseline"]
+    assert paired["accuracy"] == doc["accuracy"] and paired["rahp_99"] == doc["rahp_99"]
+    assert paired["accuracy_difference_ci95"] == [0.0, 0.0]
+    assert paired["rahp_99_difference_ci95"] == [0.0, 0.0]
 
 
 def test_relabel_reproduces_the_stored_labels_and_widens_monotonically(tiny_dataset, tmp_path):

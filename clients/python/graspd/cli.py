@@ -308,13 +308,19 @@ def _recorded_run(folder: str, field: str) -> list[dict]:
     return records
 
 
-def cmd_bench_summarize(args: argparse.Namespace) -> int:
-    from graspd.clutter import summarize, summary_png
+def _pooled_runs(folders: list[str], field: str) -> list[dict]:
+    """The records of one or more runs, refused when two of them recorded the same round."""
     from graspd.clutter_stats import check_disjoint
 
-    runs = {folder: _recorded_run(folder, "runs") for folder in args.runs}
+    runs = {folder: _recorded_run(folder, field) for folder in folders}
     check_disjoint(runs)
-    summary = summarize([r for records in runs.values() for r in records])
+    return [r for records in runs.values() for r in records]
+
+
+def cmd_bench_summarize(args: argparse.Namespace) -> int:
+    from graspd.clutter import summarize, summary_png
+
+    summary = summarize(_pooled_runs(args.runs, "runs"))
     if args.png:
         summary_png(summary, Path(args.png))
     if args.json:
@@ -328,7 +334,8 @@ def cmd_bench_compare(args: argparse.Namespace) -> int:
     from graspd.clutter_stats import paired_difference, round_totals
 
     diff = paired_difference(
-        round_totals(_recorded_run(args.a, "a")), round_totals(_recorded_run(args.b, "b"))
+        round_totals(_pooled_runs(args.a.split(","), "a")),
+        round_totals(_pooled_runs(args.b.split(","), "b")),
     )
     if not any(d["rounds"] for d in diff.values()):
         raise InvalidArgumentError("b", f"{args.a} and {args.b} share no round (same --seed?)")
@@ -503,14 +510,35 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         args.channels,
         precision=args.precision,
         mirror_average=args.mirror_average,
+        baseline_weights=args.baseline,
+        bootstrap=args.bootstrap,
     )
     if args.json:
         print(json.dumps(result))
-    else:
+        return 0
+    print(
+        f"{result['examples']} examples ({result['split']}): accuracy "
+        f"{result['accuracy']:.3f}, recall at 99% precision {result['rahp_99']:.3f}"
+    )
+    if result.get("accuracy_ci95"):
+        a, r = result["accuracy_ci95"], result["rahp_99_ci95"]
         print(
-            f"{result['examples']} examples ({result['split']}): accuracy "
-            f"{result['accuracy']:.3f}, recall at 99% precision {result['rahp_99']:.3f}"
+            f"  95% intervals over {result['clusters']} views: accuracy {a[0]:.3f}-{a[1]:.3f}, "
+            f"recall at 99% precision {r[0]:.3f}-{r[1]:.3f}"
         )
+    base = result.get("baseline")
+    if base:
+        line = (
+            f"  baseline {base['weights']}: accuracy {base['accuracy']:.3f}, recall at 99% "
+            f"precision {base['rahp_99']:.3f}"
+        )
+        if base.get("rahp_99_difference_ci95"):
+            a, r = base["accuracy_difference_ci95"], base["rahp_99_difference_ci95"]
+            line += (
+                f"; this minus baseline, 95%: accuracy {a[0]:+.3f} to {a[1]:+.3f}, "
+                f"recall {r[0]:+.3f} to {r[1]:+.3f}"
+            )
+        print(line)
     return 0
 
 
@@ -626,8 +654,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare = bench.add_parser(
         "compare", help="run A minus run B on the rounds both recorded (same seeds), paired"
     )
-    compare.add_argument("a", help="folder holding run A's results.jsonl")
-    compare.add_argument("b", help="folder holding run B's results.jsonl")
+    compare.add_argument("a", help="run A's folder (results.jsonl); DIR,DIR,... pools seeds")
+    compare.add_argument("b", help="run B's folder, or folders, the same way")
     compare.add_argument("--json", action="store_true", help="print the comparison as one object")
     compare.set_defaults(fn=cmd_bench_compare)
 
@@ -744,6 +772,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--mirror-average",
         action="store_true",
         help="score each example as the mean over it and its three mirror images (4x cost)",
+    )
+    ev.add_argument(
+        "--baseline", help="another weights file scored on the same examples (paired differences)"
+    )
+    ev.add_argument(
+        "--bootstrap",
+        type=int,
+        default=1000,
+        help="resamples of the views for the 95%% intervals (0: none)",
     )
     ev.add_argument("--json", action="store_true")
     ev.set_defaults(fn=cmd_evaluate)

@@ -8,7 +8,7 @@ import numpy as np
 
 from services.detection.classifier import GraspClassifier
 from services.detection.training.dataset import load_split
-from services.detection.training.metrics import summary
+from services.detection.training.metrics import cluster_bootstrap, summary
 
 
 def evaluate(
@@ -20,11 +20,32 @@ def evaluate(
     precision: str = "auto",
     expected_sha256: str | None = None,
     mirror_average: bool = False,
+    baseline_weights: str | Path | None = None,
+    bootstrap: int = 1000,
 ) -> dict:
+    """Metrics of one net on a split, with 95% intervals from resampling the views (``bootstrap``
+    resamples, 0: none); with ``baseline_weights``, also that net's metrics on the same
+    examples and the paired differences."""
     clf = GraspClassifier.load(weights, representation, precision, expected_sha256)
     data = load_split(data_dir, split, clf.representation, objects)
     scores = clf.score(data.images, mirror_average=mirror_average)
     result = summary(scores, data.labels)
+    base_scores = None
+    if baseline_weights is not None:
+        base = GraspClassifier.load(baseline_weights, clf.representation, precision)
+        base_scores = base.score(data.images, mirror_average=mirror_average)
+        b = summary(base_scores, data.labels, points=0)
+        result["baseline"] = {
+            "weights": str(baseline_weights),
+            **{k: b[k] for k in ("accuracy", "rahp_99")},
+        }
+    if bootstrap:
+        views = np.char.add(np.char.add(data.objects.astype(str), "/"), data.views.astype(str))
+        intervals = cluster_bootstrap(scores, data.labels, views, base_scores, samples=bootstrap)
+        diffs = {k: intervals.pop(k) for k in list(intervals) if "difference" in k}
+        result.update(intervals)
+        if base_scores is not None:
+            result["baseline"].update(diffs)
     per_category = {}
     for cat in sorted(set(data.categories)):
         m = data.categories == cat
