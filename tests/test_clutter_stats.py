@@ -135,6 +135,15 @@ def test_cli_compare_pairs_rounds_and_names_bad_folders(tmp_path, capsys):
     assert d["rounds"] == 4
     assert d["grasp_success_rate"]["difference"] == pytest.approx(0.4)
 
+    # DIR,DIR pools seeds on either side; rounds pair by seed, not by folder
+    a2 = write_run(tmp_path / "a2", fake_run(2, [["success"] * 10] * 2))
+    b2 = write_run(tmp_path / "b2", fake_run(2, [["perception"] * 10] * 2))
+    assert main(["bench", "compare", f"{a},{a2}", f"{b2},{b}", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)["passive"]
+    assert d["rounds"] == 6
+    assert d["grasp_success_rate"]["a"] == pytest.approx((36 + 20) / 60)
+    assert d["grasp_success_rate"]["b"] == pytest.approx(20 / 60)
+
     elsewhere = write_run(tmp_path / "c", fake_run(7, [["success"]] * 2))
     assert main(["bench", "compare", str(a), str(elsewhere)]) == 2
     assert "share no round" in capsys.readouterr().err
