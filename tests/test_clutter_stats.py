@@ -154,3 +154,6 @@ def test_cli_compare_pairs_rounds_and_names_bad_folders(tmp_path, capsys):
     (bad / "results.jsonl").write_text("{not json\n")
     assert main(["bench", "summarize", str(bad)]) == 2
     assert "is not JSON lines" in capsys.readouterr().err
+    (bad / "results.jsonl").write_text('{"type": "round", "scenario": "passive"}\n[1, 2]\n')
+    assert main(["bench", "summarize", str(bad)]) == 2
+    assert "line 2 is not a clutter record" in capsys.readouterr().err

@@ -157,6 +157,8 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     assert paired["accuracy"] == doc["accuracy"] and paired["rahp_99"] == doc["rahp_99"]
     assert paired["accuracy_difference_ci95"] == [0.0, 0.0]
     assert paired["rahp_99_difference_ci95"] == [0.0, 0.0]
+    assert main([*args[:-1], "--bootstrap", "-1"]) == 2
+    assert "bootstrap: must be an integer >= 0" in capsys.readouterr().err
 
 
 def test_relabel_reproduces_the_stored_labels_and_widens_monotonically(tiny_dataset, tmp_path):

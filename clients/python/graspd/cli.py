@@ -303,7 +303,10 @@ def _recorded_run(folder: str, field: str) -> list[dict]:
         records = read_results(path)
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InvalidArgumentError(field, f"{path} is not JSON lines: {exc}") from exc
-    if not any(r.get("type") == "round" for r in records):
+    for i, r in enumerate(records, 1):
+        if not (isinstance(r, dict) and r.get("type") in ("round", "attempt") and "scenario" in r):
+            raise InvalidArgumentError(field, f"{path} line {i} is not a clutter record")
+    if not any(r["type"] == "round" for r in records):
         raise InvalidArgumentError(field, f"{path} holds no finished round")
     return records
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from services.common.errors import InvalidArgumentError
 from services.detection.classifier import GraspClassifier
 from services.detection.training.dataset import load_split
 from services.detection.training.metrics import cluster_bootstrap, summary
@@ -26,6 +27,8 @@ def evaluate(
     """Metrics of one net on a split, with 95% intervals from resampling the views (``bootstrap``
     resamples, 0: none); with ``baseline_weights``, also that net's metrics on the same
     examples and the paired differences."""
+    if isinstance(bootstrap, bool) or not isinstance(bootstrap, int) or bootstrap < 0:
+        raise InvalidArgumentError("bootstrap", f"must be an integer >= 0, got {bootstrap!r}")
     clf = GraspClassifier.load(weights, representation, precision, expected_sha256)
     data = load_split(data_dir, split, clf.representation, objects)
     scores = clf.score(data.images, mirror_average=mirror_average)
