@@ -40,6 +40,11 @@ HEADER = [
 ]
 
 
+def _with_interval(metrics: dict, key: str) -> str:
+    ci = metrics.get(f"{key}_ci95")
+    return f"{metrics[key]:.3f}" + (f" [{ci[0]:.3f}-{ci[1]:.3f}]" if ci else "")
+
+
 def card(rows: list[dict], manifest: dict | None) -> str:
     lines = list(HEADER)
     if manifest:
@@ -52,7 +57,8 @@ def card(rows: list[dict], manifest: dict | None) -> str:
         "## Models",
         "",
         "Figures: `graspd evaluate` of the shipped file (bfloat16 where the CPU has it, as the",
-        "service runs it; float32 gives the same accuracy and RAHP, docs/results.md).",
+        "service runs it; float32 gives the same accuracy and RAHP, docs/results.md), with",
+        "95% intervals from resampling the views (in brackets).",
         "",
         "| file | channels | iterations | base lr | augmentation | train examples | "
         "held-out views: accuracy | RAHP@99 | held-out objects: accuracy | RAHP@99 | sha256 |",
@@ -63,8 +69,8 @@ def card(rows: list[dict], manifest: dict | None) -> str:
         lines.append(
             f"| {r['file']} | {r['rep']} | {r['iterations']} | {r['base_lr']:g} | "
             f"{'mirror' if r['mirror'] else 'none'} | {r['train_examples']} | "
-            f"{v['accuracy']:.3f} | {v['rahp_99']:.3f} | "
-            f"{o['accuracy']:.3f} | {o['rahp_99']:.3f} | `{r['sha256']}` |"
+            f"{_with_interval(v, 'accuracy')} | {_with_interval(v, 'rahp_99')} | "
+            f"{_with_interval(o, 'accuracy')} | {_with_interval(o, 'rahp_99')} | `{r['sha256']}` |"
         )
     for r in rows:
         if r.get("init"):
