@@ -151,7 +151,7 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     # intervals over the views, and a net against itself differs by nothing
     lo, hi = doc["accuracy_ci95"]
     assert lo <= doc["accuracy"] <= hi
-    assert doc["clusters"] == len(set(zip(test.objects, test.views, strict=True)))
+    assert doc["resampled_views"] == len(set(zip(test.objects, test.views, strict=True)))
     assert main([*args[:-1], "--baseline", str(weights), "--bootstrap", "50", "--json"]) == 0
     paired = json.loads(capsys.readouterr().out)["baseline"]
     assert paired["accuracy"] == doc["accuracy"] and paired["rahp_99"] == doc["rahp_99"]

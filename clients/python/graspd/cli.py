@@ -526,8 +526,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if result.get("accuracy_ci95"):
         a, r = result["accuracy_ci95"], result["rahp_99_ci95"]
         print(
-            f"  95% intervals over {result['clusters']} views: accuracy {a[0]:.3f}-{a[1]:.3f}, "
-            f"recall at 99% precision {r[0]:.3f}-{r[1]:.3f}"
+            f"  95% intervals over {result['resampled_views']} views: accuracy "
+            f"{a[0]:.3f}-{a[1]:.3f}, recall at 99% precision {r[0]:.3f}-{r[1]:.3f}"
         )
     base = result.get("baseline")
     if base:

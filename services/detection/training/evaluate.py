@@ -46,6 +46,7 @@ def evaluate(
         views = np.char.add(np.char.add(data.objects.astype(str), "/"), data.views.astype(str))
         intervals = cluster_bootstrap(scores, data.labels, views, base_scores, samples=bootstrap)
         diffs = {k: intervals.pop(k) for k in list(intervals) if "difference" in k}
+        intervals["resampled_views"] = intervals.pop("clusters")
         result.update(intervals)
         if base_scores is not None:
             result["baseline"].update(diffs)
