@@ -25,14 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.planner_variants import runner_hand
+from benchmarks.planner_variants import first_attempt_grasps
 from graspd.clutter import ClutterConfig
 from services.common.files import write_atomic
 from services.common.objects import TEST_OBJECTS
-from services.detection.cloud import ViewCloud
-from services.detection.detector import Detector, DetectRequest
-from services.detection.params import CandidateParams
-from services.planner.inputs import GraspBatch
+from services.detection.detector import Detector
 from services.planner.params import PlannerParams
 from services.planner.planning import plan_grasps
 from services.robot.settings import PhysicsSettings, SimSettings
@@ -72,12 +69,6 @@ def main(argv: list[str] | None = None) -> int:
     rows = [json.loads(line) for line in out.read_text().splitlines()] if out.is_file() else []
     done = {r["seed"] for r in rows}
     cfg = ClutterConfig()
-    params = CandidateParams(
-        num_samples=cfg.num_samples,
-        min_aperture=cfg.min_aperture_m,
-        max_aperture=cfg.max_aperture_m,
-        sample_above_plane=cfg.above_plane_after(0),
-    )
     planner = replace(PlannerParams(), min_width=cfg.min_aperture_m, max_width=cfg.max_aperture_m)
     detector = Detector()
     detector.load()
@@ -91,21 +82,7 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             names = scene_objects(seed)
             first = sims[0]
-            first.reset_scene(seed, object_names=names)
-            cap = first.capture("passive")
-            cloud = ViewCloud.create(
-                cap.points, viewpoints=cap.viewpoints, camera_index=cap.camera_index
-            )
-            g = detector.detect(
-                DetectRequest(
-                    cloud=cloud,
-                    hand=runner_hand(),
-                    params=replace(params, seed=seed),
-                    min_score=cfg.min_score,
-                    max_grasps=cfg.max_grasps,
-                )
-            ).grasps
-            batch = GraspBatch(g.positions, g.rotations, g.widths, g.scores)
+            cap, batch = first_attempt_grasps(first, detector, seed, names)
             plans = plan_grasps(batch, cap.points, first.state().joint_positions, planner).plans
             new = []
             for k, plan in enumerate(plans[: args.execute]):

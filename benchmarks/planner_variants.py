@@ -69,6 +69,33 @@ def runner_hand() -> HandGeometry:
     return HandGeometry(**{HAND_FIELDS[name]: v for name, v in ClutterConfig().hand})
 
 
+def first_attempt_grasps(sim: RobotSim, detector: Detector, seed: int, names) -> tuple:
+    """(capture, GraspBatch): the scene poured from ``seed`` (``names``, or ten drawn),
+    captured by the passive sensors, and the grasps the detector gives the clutter runner's
+    first attempt on it (its hand, apertures, sampling, min_score and max_grasps)."""
+    cfg = ClutterConfig()
+    params = CandidateParams(
+        num_samples=cfg.num_samples,
+        min_aperture=cfg.min_aperture_m,
+        max_aperture=cfg.max_aperture_m,
+        sample_above_plane=cfg.above_plane_after(0),
+        seed=seed,
+    )
+    sim.reset_scene(seed, object_names=names)
+    cap = sim.capture("passive")
+    cloud = ViewCloud.create(cap.points, viewpoints=cap.viewpoints, camera_index=cap.camera_index)
+    g = detector.detect(
+        DetectRequest(
+            cloud=cloud,
+            hand=runner_hand(),
+            params=params,
+            min_score=cfg.min_score,
+            max_grasps=cfg.max_grasps,
+        )
+    ).grasps
+    return cap, GraspBatch(g.positions, g.rotations, g.widths, g.scores)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     names = args.objects.split(",") if args.objects else None
@@ -78,33 +105,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"unknown variants {unknown}; known: {list(VARIANTS)}", file=sys.stderr)
         return 2
     cfg = ClutterConfig()
-    params = CandidateParams(
-        num_samples=cfg.num_samples,
-        min_aperture=cfg.min_aperture_m,
-        max_aperture=cfg.max_aperture_m,
-        sample_above_plane=cfg.above_plane_after(0),
-    )
     detector = Detector()
     detector.load()
     rows = []
     with RobotSim() as sim:
         for seed in map(int, args.seeds.split(",")):
-            sim.reset_scene(seed, object_names=names)
-            cap = sim.capture("passive")
-            cloud = ViewCloud.create(
-                cap.points, viewpoints=cap.viewpoints, camera_index=cap.camera_index
-            )
-            det = detector.detect(
-                DetectRequest(
-                    cloud=cloud,
-                    hand=runner_hand(),
-                    params=replace(params, seed=seed),
-                    min_score=cfg.min_score,
-                    max_grasps=cfg.max_grasps,
-                )
-            )
-            g = det.grasps
-            batch = GraspBatch(g.positions, g.rotations, g.widths, g.scores)
+            cap, batch = first_attempt_grasps(sim, detector, seed, names)
             q = sim.state().joint_positions
             for name in variants:
                 variant = replace(
@@ -120,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
                 row = {
                     "seed": seed,
                     "variant": name,
-                    "grasps": len(g),
+                    "grasps": len(batch.widths),
                     "plans": len(result.plans),
                     "pruned": result.pruned,
                     "executed": outcomes,
