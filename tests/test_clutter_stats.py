@@ -157,3 +157,29 @@ def test_cli_compare_pairs_rounds_and_names_bad_folders(tmp_path, capsys):
     (bad / "results.jsonl").write_text('{"type": "round", "scenario": "passive"}\n[1, 2]\n')
     assert main(["bench", "summarize", str(bad)]) == 2
     assert "line 2 is not a clutter record" in capsys.readouterr().err
+
+
+def test_same_failure_rule_counts_in_the_round_or_in_a_row():
+    from graspd.clutter import SameFailureRule
+
+    drop = ("051_large_clamp", "dropped_after_lift")
+    other = ("011_banana", "dropped_after_lift")
+    seq = [
+        ("failure", drop),
+        ("success", ("065-b_cups", None)),
+        ("failure", drop),
+        ("no_feasible_plan", (None, "no_feasible_plan")),
+        ("failure", (None, "perception")),  # no object: cannot repeat on one
+        ("failure", drop),
+    ]
+    total = SameFailureRule(3)
+    assert [total.ends_round(*a) for a in seq] == [False] * 5 + [True]
+    row = SameFailureRule(3, in_a_row=True)
+    assert not any(row.ends_round(*a) for a in seq)
+    row = SameFailureRule(3, in_a_row=True)
+    steps = [("failure", drop), ("no_feasible_plan", (None, "no_feasible_plan")), ("failure", drop)]
+    assert [row.ends_round(*a) for a in steps] == [False, False, False]
+    assert row.ends_round("failure", drop)  # a plan-less attempt does not break the row
+    row = SameFailureRule(3, in_a_row=True)
+    for a in [("failure", drop), ("failure", drop), ("failure", other)]:
+        assert not row.ends_round(*a)

@@ -239,6 +239,7 @@ def _clutter_config(args: argparse.Namespace, **addresses: str):
         min_score=args.min_score,
         max_attempts=args.max_attempts,
         keep_poured_poses=args.keep_poured_poses,
+        same_failure_in_a_row=args.same_failure_in_a_row,
         **addresses,
     )
 
@@ -582,6 +583,12 @@ def _add_retry_options(p: argparse.ArgumentParser) -> None:
         type=float,
         default=0.5,
         help="detect only grasps the classifier scores at least this (0-1)",
+    )
+    p.add_argument(
+        "--same-failure-in-a-row",
+        action="store_true",
+        help="end a round on the same failure on the same object 3 times in consecutive "
+        "attempts (the paper's text) instead of 3 times in the round (its table; the default)",
     )
     p.add_argument(
         "--keep-poured-poses",

@@ -5,7 +5,8 @@ into the tray (the robot service draws them from the round's seed), then, until 
 capture (passive: the two static sensors; active: the wrist sensor's TSDF sweep), detect,
 plan, execute the best plan. The round ends when the tray is empty, when no grasp was found
 (no grasp detected, or none the planner could make feasible) in 3 attempts in a row, when the
-same failure happens on the same object 3 times, or after ``max_attempts`` (a bound, 30).
+same failure happens on the same object 3 times (``same_failure_in_a_row``: in consecutive
+attempts, as the paper's text has it), or after ``max_attempts`` (a bound, 30).
 
 Bookkeeping: every attempt is a JSON line in OUT/results.jsonl, with the round's seed, the
 object, the grasp, its utility, the outcome, the failure cause and the seconds spent in each
@@ -130,6 +131,12 @@ class ClutterConfig:
     avoid_failed_m: float = 0.02
     avoid_failed_rad: float = 0.35
     same_failure_limit: int = 3
+    # The paper's protocol table says "the same failure occurs on the same object 3 times", as
+    # the issue does, and that is the default; its text says "three times in a row". With
+    # same_failure_in_a_row only consecutive executed attempts count: a success or another
+    # failure in between starts the count again (an attempt without a plan neither counts nor
+    # breaks the row: nothing was executed).
+    same_failure_in_a_row: bool = False
     # The paper righted objects that landed where they could not be grasped (section V-A);
     # the robot service does the same unless asked to keep the poses (ResetScene).
     keep_poured_poses: bool = False
@@ -304,7 +311,7 @@ class ClutterRunner:
         attempts: list[dict] = []
         removed: set[int] = set()
         no_grasp = 0
-        same_failure: Counter = Counter()
+        same_failure = SameFailureRule(c.same_failure_limit, c.same_failure_in_a_row)
         failed: list[tuple[np.ndarray, np.ndarray]] = []  # (position, approach) of failures
         end = "max_attempts"
         for attempt in range(c.max_attempts):
@@ -339,13 +346,9 @@ class ClutterRunner:
             no_grasp = 0
             if rec["outcome"] == "failure":
                 failed.append(_position_approach(rec["grasp"]))
-            if rec["outcome"] == "failure" and cause_key[0] is not None:
-                # The same failure on the same object; a failure that touched no known
-                # object cannot repeat "on the same object".
-                same_failure[cause_key] += 1
-                if same_failure[cause_key] >= c.same_failure_limit:
-                    end = "same_failure_3_times"
-                    break
+            if same_failure.ends_round(rec["outcome"], cause_key):
+                end = "same_failure_3_times"
+                break
         else:
             if not [o for o in self._robot_call(self.robot.state).objects if o.in_tray]:
                 end = "tray_empty"
@@ -473,6 +476,30 @@ class ClutterRunner:
         # The object a failure happened on: the one held or touched, else the one hit.
         hit = out.collided_with if out.collided_with.startswith("object ") else None
         return rec, (out.object_name or hit, cause)
+
+
+class SameFailureRule:
+    """The protocol's third ending: the same failure on the same object ``limit`` times in a
+    round (or, ``in_a_row``, in consecutive executed attempts)."""
+
+    def __init__(self, limit: int, in_a_row: bool = False) -> None:
+        self.limit, self.in_a_row = limit, in_a_row
+        self.counts: Counter = Counter()
+        self.last: tuple | None = None
+
+    def ends_round(self, outcome: str, cause_key: tuple) -> bool:
+        """Record one attempt's outcome and (object, cause); True when the round ends here."""
+        if outcome == "no_feasible_plan":
+            return False
+        # A failure that touched no known object cannot repeat "on the same object".
+        key = cause_key if outcome == "failure" and cause_key[0] is not None else None
+        if self.in_a_row and key != self.last:
+            self.counts.clear()
+        self.last = key
+        if key is None:
+            return False
+        self.counts[key] += 1
+        return self.counts[key] >= self.limit
 
 
 def first_untried(
