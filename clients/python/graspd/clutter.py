@@ -552,9 +552,10 @@ def summarize(records: list[dict]) -> dict:
             for r in records
             if r["type"] == "attempt" and r["scenario"] == scenario and round_key(r) in done
         ]
-        executed = [a for a in attempts if a["outcome"] != "no_feasible_plan"]
-        successes = sum(a["outcome"] == "success" for a in executed)
-        objects = sum(r["objects"] for r in rounds)
+        mine = [t for t in totals if t.scenario == scenario]  # the counts, once (clutter_stats)
+        executed = sum(t.attempts for t in mine)
+        successes = sum(t.successes for t in mine)
+        objects = sum(t.objects for t in mine)
         failures = Counter(a["failure_cause"] for a in attempts if a["failure_cause"])
         secs: dict[str, list[float]] = {}
         for a in attempts:
@@ -564,12 +565,12 @@ def summarize(records: list[dict]) -> dict:
             "rounds": len(rounds),
             "objects": objects,
             "objects_removed": successes,
-            "attempts": len(executed),
+            "attempts": executed,
             "successes": successes,
-            "failures": len(executed) - successes,
-            "grasp_success_rate": successes / len(executed) if executed else None,
+            "failures": executed - successes,
+            "grasp_success_rate": successes / executed if executed else None,
             "clearance_rate": successes / objects if objects else None,
-            **rate_intervals([t for t in totals if t.scenario == scenario]),
+            **rate_intervals(mine),
             "runner_seeds": sorted({round_key(r) // 1000 for r in rounds}),
             "failure_causes": {c: failures.get(c, 0) for c in CAUSES},
             "end_reasons": dict(Counter(r["end_reason"] for r in rounds)),
