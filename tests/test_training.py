@@ -161,6 +161,31 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     assert "bootstrap: must be an integer >= 0" in capsys.readouterr().err
 
 
+def test_training_precision_is_recorded_and_a_bad_one_is_refused(tiny_dataset, tmp_path):
+    from services.common.errors import InvalidArgumentError
+    from services.detection.classifier import GraspClassifier, bf16_native
+
+    out, _, _ = tiny_dataset
+    data = load_split(out, "train")
+    solver = SolverParams(iterations=2, batch_size=16, eval_every=2, precision="float32")
+    meta = train(data, tmp_path / "f32.pt", "15", solver, None, progress=False)
+    assert meta["precision"] == "float32"
+    auto = train(
+        data,
+        tmp_path / "auto.pt",
+        "15",
+        SolverParams(iterations=2, batch_size=16),
+        None,
+        progress=False,
+    )
+    assert auto["precision"] == ("bfloat16" if bf16_native() else "float32")
+    # the weights file loads like any other, whatever the run trained in
+    net = GraspClassifier.load(tmp_path / "auto.pt", precision="float32")
+    assert net.score(data.images[:4]).shape == (4,)
+    with pytest.raises(InvalidArgumentError, match="precision"):
+        train(data, tmp_path / "bad.pt", "15", SolverParams(precision="fp16"), None)
+
+
 def test_relabel_reproduces_the_stored_labels_and_widens_monotonically(tiny_dataset, tmp_path):
     from services.common.errors import InvalidArgumentError
     from services.detection.training.antipodal import AntipodalParams

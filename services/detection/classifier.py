@@ -67,6 +67,17 @@ def bf16_native() -> bool:
         return False
 
 
+def resolve_precision(precision: str) -> str:
+    """A name from PRECISIONS; "auto" is bfloat16 where the CPU computes it natively."""
+    if precision == "auto":
+        return "bfloat16" if bf16_native() else "float32"
+    if precision not in PRECISIONS:
+        raise InvalidArgumentError(
+            "precision", f"must be auto or one of {list(PRECISIONS)}, got {precision!r}"
+        )
+    return precision
+
+
 @dataclass
 class GraspClassifier:
     net: LeNet
@@ -104,12 +115,7 @@ class GraspClassifier:
         # channels-last lets oneDNN pick its fast convolution kernels: 2.1x on this CPU,
         # bit-identical scores (docs/results.md, "Inference precision").
         net.eval().to(memory_format=torch.channels_last)
-        if precision == "auto":
-            precision = "bfloat16" if bf16_native() else "float32"
-        if precision not in PRECISIONS:
-            raise InvalidArgumentError(
-                "precision", f"must be one of {PRECISIONS}, got {precision!r}"
-            )
+        precision = resolve_precision(precision)
         net.to(PRECISIONS[precision])
         meta = {**doc.get("meta", {}), "sha256": digest}
         return cls(net, doc["representation"], meta, precision=precision)

@@ -487,6 +487,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         eval_every=args.eval_every,
         checkpoint_every=args.checkpoint_every,
         mirror=args.mirror,
+        precision=args.precision,
     )
     meta = train(data, args.out, args.channels, solver, test, args.init, progress=not args.quiet)
     last = meta["curve"][-1] if meta["curve"] else {}
@@ -758,6 +759,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--mirror",
         action="store_true",
         help="reflect examples along the binormal and hand axis at random (augmentation)",
+    )
+    tr.add_argument(
+        "--precision",
+        choices=("auto", "float32", "bfloat16"),
+        default="auto",
+        help="products in bfloat16 autocast (auto: where the CPU has it natively; "
+        "weights stay float32)",
     )
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(fn=cmd_train)

@@ -7,6 +7,11 @@ power 0.75 (lr = base_lr * (1 + gamma * iter) ^ -power).
 A checkpoint (model, optimizer, iteration, sampler state, learning curve) is written atomically
 next to the output every ``checkpoint_every`` iterations; a run started again with the same
 output resumes from it. The learning curve records test accuracy every ``eval_every``.
+
+The network trains in channels-last layout, and with ``precision`` "bfloat16" (the default
+"auto" picks it where the CPU computes it natively) its convolutions and inner products run
+under bfloat16 autocast while the weights, the optimizer and the loss stay float32. On this
+project's 2-core machines that is 5x the plain float32 step (docs/results.md, section 13).
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from services.detection.classifier import GraspClassifier
+from services.detection.classifier import GraspClassifier, resolve_precision
 from services.detection.lenet import LeNet
 from services.detection.parallel import available_cpus
 from services.detection.training.dataset import LoadedData
@@ -45,6 +50,8 @@ class SolverParams:
     # Reflect each training example along the binormal and the hand axis at random
     # (training/mirror.py); off reproduces the paper's plain training.
     mirror: bool = False
+    # "auto" | "float32" | "bfloat16": the dtype of the forward and backward products.
+    precision: str = "auto"
 
 
 @dataclass
@@ -80,6 +87,7 @@ def train(
     from tqdm import tqdm
 
     solver = solver or SolverParams()
+    precision = resolve_precision(solver.precision)
     torch.set_num_threads(available_cpus())
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -89,6 +97,8 @@ def train(
     if init_weights:
         doc = torch.load(init_weights, map_location="cpu", weights_only=False)
         net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
+    # Same arithmetic as the default layout, 2.5x faster in oneDNN's convolutions on a CPU.
+    net = net.to(memory_format=torch.channels_last)
     opt = torch.optim.SGD(
         net.parameters(),
         lr=solver.base_lr,
@@ -137,10 +147,13 @@ def train(
         x = torch.from_numpy(data.images[idx])
         if solver.mirror:
             x = random_mirrors(x, representation, mirror_rng)
+        x = x.contiguous(memory_format=torch.channels_last)
         lr = solver.base_lr * (1 + solver.gamma * state.iteration) ** -solver.power
         for g in opt.param_groups:
             g["lr"] = lr
-        loss = loss_fn(net(x), labels[idx])
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bfloat16"):
+            logits = net(x)
+        loss = loss_fn(logits.float(), labels[idx])
         if not torch.isfinite(loss):
             raise FloatingPointError(
                 f"training diverged at iteration {state.iteration}: loss {float(loss)}; the last "
@@ -186,8 +199,10 @@ def train(
         "curve": state.curve,
         "train_seconds": round(state.seconds, 1),
         "init_weights": str(init_weights) if init_weights else None,
+        "precision": precision,
     }
-    half = {k: v.half() for k, v in net.state_dict().items()}  # 7 MB instead of 14
+    # 7 MB instead of 14; contiguous, so that the file does not depend on the training layout.
+    half = {k: v.contiguous().half() for k, v in net.state_dict().items()}
     _save_atomic(
         {
             "state_dict": half,
