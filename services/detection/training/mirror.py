@@ -15,6 +15,8 @@ approach (x in [0, depth]) is not symmetric and is never reflected.
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 import torch
 
@@ -39,21 +41,34 @@ def _plan(representation: str, axis: int) -> tuple[list[int], list[int], list[in
     return invert, rows, cols
 
 
+@cache
+def _height_table(size: int) -> np.ndarray:
+    """uint8 lookup: a stored height v > 0 becomes 255 (size + 1) / size - v, 0 stays 0."""
+    v = np.arange(256, dtype=np.int16)
+    top = round(255.0 * (size + 1) / size)
+    return np.where(v > 0, np.clip(top - v, 1, 255), 0).astype(np.uint8)
+
+
 def mirror_images(images: torch.Tensor, representation: str, axis: int) -> torch.Tensor:
     """(N, C, S, S) uint8 images reflected along hand axis ``axis`` (1 binormal, 2 hand axis)."""
+    return torch.from_numpy(_mirrored(images.numpy(), representation, axis))
+
+
+def _mirrored(src: np.ndarray, representation: str, axis: int) -> np.ndarray:
+    # Channel by channel in numpy: torch's list indexing, clones, flips and int16 arithmetic on
+    # uint8 took 50-180 ms a batch of 64, most of a training step (docs/results.md, 13).
     if axis not in (1, 2):
         raise ValueError("only the binormal (1) and the hand axis (2) are symmetric")
     invert, rows, cols = _plan(representation, axis)
-    out = images.clone()
-    size = images.shape[-1]
-    if rows:
-        out[:, rows] = out[:, rows].flip(-2)
-    if cols:
-        out[:, cols] = out[:, cols].flip(-1)
+    out = src.copy()
+    for c in rows:
+        out[:, c] = src[:, c, ::-1, :]
+    for c in cols:
+        out[:, c] = src[:, c, :, ::-1]
     if invert:
-        v = out[:, invert].to(torch.int16)
-        top = round(255.0 * (size + 1) / size)
-        out[:, invert] = torch.where(v > 0, (top - v).clamp(1, 255), v).to(images.dtype)
+        table = _height_table(src.shape[-1])
+        for c in invert:
+            out[:, c] = table[src[:, c]]
     return out
 
 
@@ -61,10 +76,10 @@ def random_mirrors(
     images: torch.Tensor, representation: str, rng: np.random.Generator
 ) -> torch.Tensor:
     """Each example reflected along the binormal and along the hand axis with probability 1/2."""
-    out = images
+    src, out = images.numpy(), None
     for axis in (1, 2):
-        pick = torch.from_numpy(np.flatnonzero(rng.random(len(images)) < 0.5))
+        pick = np.flatnonzero(rng.random(len(src)) < 0.5)
         if len(pick):
-            out = out.clone() if out is images else out
-            out[pick] = mirror_images(out[pick], representation, axis)
-    return out
+            out = src.copy() if out is None else out
+            out[pick] = _mirrored(out[pick], representation, axis)
+    return images if out is None else torch.from_numpy(out)

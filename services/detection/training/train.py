@@ -11,7 +11,8 @@ output resumes from it. The learning curve records test accuracy every ``eval_ev
 The network trains in channels-last layout, and with ``precision`` "bfloat16" (the default
 "auto" picks it where the CPU computes it natively) its convolutions and inner products run
 under bfloat16 autocast while the weights, the optimizer and the loss stay float32. On this
-project's 2-core machines that is 5x the plain float32 step (docs/results.md, section 13).
+project's 2-core machines a step takes 45 ms instead of 155 (benchmarks/training_step.py;
+docs/results.md, section 13).
 """
 
 from __future__ import annotations
