@@ -98,7 +98,7 @@ def train(
     if init_weights:
         doc = torch.load(init_weights, map_location="cpu", weights_only=False)
         net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
-    # Same arithmetic as the default layout, 2.5x faster in oneDNN's convolutions on a CPU.
+    # Same arithmetic as the default layout, 1.5x faster in oneDNN's convolutions on this CPU.
     net = net.to(memory_format=torch.channels_last)
     opt = torch.optim.SGD(
         net.parameters(),
