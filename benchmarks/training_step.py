@@ -23,6 +23,7 @@ from torch import nn
 from services.detection.classifier import bf16_native
 from services.detection.lenet import LeNet
 from services.detection.parallel import available_cpus
+from services.detection.training.train import forward_loss
 
 MODES = (
     ("float32, default layout", False, False),
@@ -45,9 +46,7 @@ def time_step(batch: int, steps: int, channels_last: bool, bf16: bool) -> float:
     for i in range(steps + 5):
         if i == 5:
             start = time.perf_counter()
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-            logits = net(x)
-        loss = loss_fn(logits.float(), y)
+        loss = forward_loss(net, x, y, loss_fn, bf16)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()

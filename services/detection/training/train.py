@@ -68,6 +68,15 @@ def _save_atomic(obj: dict, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def forward_loss(
+    net: LeNet, x: torch.Tensor, labels: torch.Tensor, loss_fn: nn.Module, bf16: bool
+) -> torch.Tensor:
+    """The batch's loss, its products under bfloat16 autocast when ``bf16``; float32 loss."""
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        logits = net(x)
+    return loss_fn(logits.float(), labels)
+
+
 def scores_of(net: LeNet, images: np.ndarray) -> np.ndarray:
     """Grasp probabilities from the network being trained (back in training mode after)."""
     scores = GraspClassifier(net, "").score(images)
@@ -152,9 +161,7 @@ def train(
         lr = solver.base_lr * (1 + solver.gamma * state.iteration) ** -solver.power
         for g in opt.param_groups:
             g["lr"] = lr
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bfloat16"):
-            logits = net(x)
-        loss = loss_fn(logits.float(), labels[idx])
+        loss = forward_loss(net, x, labels[idx], loss_fn, precision == "bfloat16")
         if not torch.isfinite(loss):
             raise FloatingPointError(
                 f"training diverged at iteration {state.iteration}: loss {float(loss)}; the last "
