@@ -17,6 +17,7 @@ from services.common.objects import (
 from services.detection.hand import HandGeometry
 from services.detection.training.dataset import (
     load_split,
+    parse_view_range,
     run_generation,
     shard_specs,
     skip_reason,
@@ -95,6 +96,29 @@ def test_generation_counts_skips_and_splits_by_view(tiny_dataset):
     assert json.loads((out / "manifest.json").read_text()) == manifest
 
 
+def test_a_view_range_keeps_only_those_shards_and_a_bad_one_is_refused(
+    tiny_dataset, tmp_path, capsys
+):
+    from graspd.cli import main
+
+    out, _, _ = tiny_dataset
+    everything = load_split(out, "train")
+    part = load_split(out, "train", views=range(1, 3))
+    assert set(part.views) == {1, 2}
+    assert len(part.labels) == int(np.isin(everything.views, [1, 2]).sum())
+    with pytest.raises(FileNotFoundError, match="views 0-2"):
+        load_split(out, "test", views=range(0, 3))  # view 4 is the only test view
+    assert parse_view_range("160-239") == range(160, 240) and parse_view_range("7") == range(7, 8)
+    for bad in ("9-3", "a-b", "-4"):
+        with pytest.raises(ValueError, match="views"):
+            parse_view_range(bad)
+    args = ["train", "--data", str(out), "--out", str(tmp_path / "w.pt"), "--views", "9-3"]
+    with pytest.raises(SystemExit):
+        main(args)
+    assert "views: need 0 <= FIRST <= LAST" in capsys.readouterr().err
+    assert not (tmp_path / "w.pt").exists()
+
+
 def test_generation_resumes_without_redoing_finished_shards(tiny_dataset):
     out, specs, _ = tiny_dataset
     shards = sorted(out.glob("*.h5"))
@@ -157,6 +181,9 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     assert paired["accuracy"] == doc["accuracy"] and paired["rahp_99"] == doc["rahp_99"]
     assert paired["accuracy_difference_ci95"] == [0.0, 0.0]
     assert paired["rahp_99_difference_ci95"] == [0.0, 0.0]
+    assert main([*args[:-1], "--views", "3-4", "--bootstrap", "0", "--json"]) == 0
+    ranged = json.loads(capsys.readouterr().out)
+    assert ranged["views"] == "3-4" and ranged["examples"] == doc["examples"]  # 4: the test view
     assert main([*args[:-1], "--bootstrap", "-1"]) == 2
     assert "bootstrap: must be an integer >= 0" in capsys.readouterr().err
 

@@ -474,12 +474,25 @@ def cmd_dataset_relabel(args: argparse.Namespace) -> int:
     return 0
 
 
+def _view_range(text: str) -> range:
+    from services.detection.training.dataset import parse_view_range
+
+    try:
+        return parse_view_range(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+VIEWS_HELP = "only the shards of these views, FIRST-LAST with both ends included (e.g. 160-239)"
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from services.detection.training.dataset import load_split
     from services.detection.training.train import SolverParams, train
 
-    data = load_split(args.data, "train", args.channels)
-    test = load_split(args.data, "test", args.channels) if not args.no_eval else None
+    views = args.views
+    data = load_split(args.data, "train", args.channels, views=views)
+    test = load_split(args.data, "test", args.channels, views=views) if not args.no_eval else None
     solver = SolverParams(
         iterations=args.iterations,
         base_lr=args.base_lr,
@@ -517,6 +530,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         mirror_average=args.mirror_average,
         baseline_weights=args.baseline,
         bootstrap=args.bootstrap,
+        views=args.views,
     )
     if args.json:
         print(json.dumps(result))
@@ -767,6 +781,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="products in bfloat16 autocast (auto: where the CPU has it natively; "
         "weights stay float32)",
     )
+    tr.add_argument("--views", type=_view_range, help=VIEWS_HELP)
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(fn=cmd_train)
 
@@ -780,6 +795,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="which shipped model without --weights",
     )
     ev.add_argument("--split", choices=("test", "train", "all"), default="test")
+    ev.add_argument("--views", type=_view_range, help=VIEWS_HELP)
     ev.add_argument(
         "--precision",
         choices=("auto", "float32", "bfloat16"),

@@ -272,10 +272,29 @@ def channel_selection(channels: str) -> tuple[str, list[int] | None]:
     return "images", [names.index(n) for n in wanted]
 
 
+def parse_view_range(text: str) -> range:
+    """``"160-239"`` (both ends included) or ``"7"`` as a range of view indices."""
+    first, sep, last = text.partition("-")
+    try:
+        lo = int(first)
+        hi = int(last) if sep else lo
+    except ValueError:
+        raise ValueError(f"views: expected FIRST-LAST such as 160-239, got {text!r}") from None
+    if lo < 0 or hi < lo:
+        raise ValueError(f"views: need 0 <= FIRST <= LAST, got {text!r}")
+    return range(lo, hi + 1)
+
+
 def load_split(
-    data_dir: str | Path, split: str | None, channels: str = "15", objects: set[str] | None = None
+    data_dir: str | Path,
+    split: str | None,
+    channels: str = "15",
+    objects: set[str] | None = None,
+    views: range | None = None,
 ) -> LoadedData:
-    """All examples of one split ("train", "test" or None for both) in memory.
+    """All examples of one split ("train", "test" or None for both) in memory; ``views`` keeps
+    only the shards of those view indices, so that a dataset larger than memory can be
+    trained on in parts without folders of links.
 
     The images are read straight into one preallocated array: concatenating per-shard parts
     held every image twice, and the 80-view training split (254k 15-channel examples,
@@ -285,14 +304,19 @@ def load_split(
     for path in sorted(Path(data_dir).glob("*.h5")):
         with h5py.File(path, "r") as f:
             s = json.loads(f.attrs["summary"])
-            if (split and s["split"] != split) or (objects and s["object"] not in objects):
+            if (
+                (split and s["split"] != split)
+                or (objects and s["object"] not in objects)
+                or (views is not None and s["view"] not in views)
+            ):
                 continue
             n = len(f["labels"])
             if n:
                 shards.append((path, s, n))
                 shape = f[key].shape[1:]
     if not shards:
-        raise FileNotFoundError(f"no examples for split {split!r} in {data_dir}")
+        where = f" in views {views.start}-{views.stop - 1}" if views is not None else ""
+        raise FileNotFoundError(f"no examples for split {split!r}{where} in {data_dir}")
     total = sum(n for _, _, n in shards)
     images = np.empty((total, *(shape if sel is None else (len(sel), *shape[1:]))), np.uint8)
     labels = np.empty(total, np.int64)

@@ -23,6 +23,7 @@ def evaluate(
     mirror_average: bool = False,
     baseline_weights: str | Path | None = None,
     bootstrap: int = 1000,
+    views: range | None = None,
 ) -> dict:
     """Metrics of one net on a split, with 95% intervals from resampling the views (``bootstrap``
     resamples, 0: none); with ``baseline_weights``, also that net's metrics on the same
@@ -30,7 +31,7 @@ def evaluate(
     if isinstance(bootstrap, bool) or not isinstance(bootstrap, int) or bootstrap < 0:
         raise InvalidArgumentError("bootstrap", f"must be an integer >= 0, got {bootstrap!r}")
     clf = GraspClassifier.load(weights, representation, precision, expected_sha256)
-    data = load_split(data_dir, split, clf.representation, objects)
+    data = load_split(data_dir, split, clf.representation, objects, views)
     scores = clf.score(data.images, mirror_average=mirror_average)
     result = summary(scores, data.labels)
     base_scores = None
@@ -43,8 +44,8 @@ def evaluate(
             **{k: b[k] for k in ("accuracy", "rahp_99")},
         }
     if bootstrap:
-        views = np.char.add(np.char.add(data.objects.astype(str), "/"), data.views.astype(str))
-        intervals = cluster_bootstrap(scores, data.labels, views, base_scores, samples=bootstrap)
+        clusters = np.char.add(np.char.add(data.objects.astype(str), "/"), data.views.astype(str))
+        intervals = cluster_bootstrap(scores, data.labels, clusters, base_scores, samples=bootstrap)
         diffs = {k: intervals.pop(k) for k in list(intervals) if "difference" in k}
         intervals["resampled_views"] = intervals.pop("clusters")
         result.update(intervals)
@@ -59,6 +60,7 @@ def evaluate(
         "weights": str(weights) if weights else f"default ({clf.representation} channels)",
         "data": str(data_dir),
         "split": split,
+        "views": None if views is None else f"{views.start}-{views.stop - 1}",
         "representation": clf.representation,
         "precision": clf.precision,
         "mirror_average": mirror_average,
