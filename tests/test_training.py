@@ -181,6 +181,29 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     assert paired["accuracy"] == doc["accuracy"] and paired["rahp_99"] == doc["rahp_99"]
     assert paired["accuracy_difference_ci95"] == [0.0, 0.0]
     assert paired["rahp_99_difference_ci95"] == [0.0, 0.0]
+    from benchmarks.phase_plots import curve_points
+    from benchmarks.phase_plots import main as plot_main
+
+    (tmp_path / "eval.json").write_text(json.dumps(doc))
+    png = tmp_path / "phases.png"
+    assert (
+        plot_main(
+            [
+                "--phases",
+                str(weights),
+                str(weights),
+                "--evals",
+                f"views={tmp_path / 'eval.json'}",
+                "--out",
+                str(png),
+            ]
+        )
+        == 0
+    )
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+    # the second phase's evaluations count on from the first one's iterations
+    assert [p["total_iteration"] for p in curve_points([weights, weights])] == [3, 6, 9, 12, 15, 18]
+    capsys.readouterr()
     assert main([*args[:-1], "--views", "3-4", "--bootstrap", "0", "--json"]) == 0
     ranged = json.loads(capsys.readouterr().out)
     assert ranged["views"] == "3-4" and ranged["examples"] == doc["examples"]  # 4: the test view
