@@ -285,6 +285,11 @@ def parse_view_range(text: str) -> range:
     return range(lo, hi + 1)
 
 
+def view_range_text(views: range) -> str:
+    """The inverse of parse_view_range: ``range(160, 240)`` as ``"160-239"``."""
+    return f"{views.start}-{views.stop - 1}"
+
+
 def load_split(
     data_dir: str | Path,
     split: str | None,
@@ -315,7 +320,7 @@ def load_split(
                 shards.append((path, s, n))
                 shape = f[key].shape[1:]
     if not shards:
-        where = f" in views {views.start}-{views.stop - 1}" if views is not None else ""
+        where = f" in views {view_range_text(views)}" if views is not None else ""
         raise FileNotFoundError(f"no examples for split {split!r}{where} in {data_dir}")
     total = sum(n for _, _, n in shards)
     images = np.empty((total, *(shape if sel is None else (len(sel), *shape[1:]))), np.uint8)

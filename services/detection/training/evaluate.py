@@ -8,7 +8,7 @@ import numpy as np
 
 from services.common.errors import InvalidArgumentError
 from services.detection.classifier import GraspClassifier
-from services.detection.training.dataset import load_split
+from services.detection.training.dataset import load_split, view_range_text
 from services.detection.training.metrics import cluster_bootstrap, summary
 
 
@@ -60,7 +60,7 @@ def evaluate(
         "weights": str(weights) if weights else f"default ({clf.representation} channels)",
         "data": str(data_dir),
         "split": split,
-        "views": None if views is None else f"{views.start}-{views.stop - 1}",
+        "views": None if views is None else view_range_text(views),
         "representation": clf.representation,
         "precision": clf.precision,
         "mirror_average": mirror_average,
