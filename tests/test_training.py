@@ -181,6 +181,15 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     assert paired["accuracy"] == doc["accuracy"] and paired["rahp_99"] == doc["rahp_99"]
     assert paired["accuracy_difference_ci95"] == [0.0, 0.0]
     assert paired["rahp_99_difference_ci95"] == [0.0, 0.0]
+    # mirror averaging paired against one pass of the same net: the baseline is the one pass
+    one_pass = [*args, "--baseline", str(weights), "--baseline-one-pass", "--bootstrap", "50"]
+    assert main([*one_pass, "--json"]) == 0
+    averaged = json.loads(capsys.readouterr().out)
+    assert averaged["accuracy"] == mirrored["accuracy"] and averaged["mirror_average"]
+    base = averaged["baseline"]
+    assert base["accuracy"] == doc["accuracy"] and not base["mirror_average"]
+    lo, hi = base["accuracy_difference_ci95"]
+    assert lo <= averaged["accuracy"] - doc["accuracy"] <= hi
     from benchmarks.phase_plots import curve_points
     from benchmarks.phase_plots import main as plot_main
 

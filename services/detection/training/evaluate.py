@@ -24,10 +24,13 @@ def evaluate(
     baseline_weights: str | Path | None = None,
     bootstrap: int = 1000,
     views: range | None = None,
+    baseline_one_pass: bool = False,
 ) -> dict:
     """Metrics of one net on a split, with 95% intervals from resampling the views (``bootstrap``
     resamples, 0: none); with ``baseline_weights``, also that net's metrics on the same
-    examples and the paired differences."""
+    examples and the paired differences. The baseline is scored as the net is (mirror averaged
+    or not) unless ``baseline_one_pass``, which pairs mirror averaging against one pass, the
+    same weights as baseline giving the effect of the averaging alone."""
     if isinstance(bootstrap, bool) or not isinstance(bootstrap, int) or bootstrap < 0:
         raise InvalidArgumentError("bootstrap", f"must be an integer >= 0, got {bootstrap!r}")
     clf = GraspClassifier.load(weights, representation, precision, expected_sha256)
@@ -37,10 +40,12 @@ def evaluate(
     base_scores = None
     if baseline_weights is not None:
         base = GraspClassifier.load(baseline_weights, clf.representation, precision)
-        base_scores = base.score(data.images, mirror_average=mirror_average)
+        base_mirror = mirror_average and not baseline_one_pass
+        base_scores = base.score(data.images, mirror_average=base_mirror)
         b = summary(base_scores, data.labels, points=0)
         result["baseline"] = {
             "weights": str(baseline_weights),
+            "mirror_average": base_mirror,
             **{k: b[k] for k in ("accuracy", "rahp_99")},
         }
     if bootstrap:
