@@ -53,6 +53,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--repeat", type=int, default=3, help="timed runs (median reported)")
     p.add_argument("--weights", help="classifier weights (default: the shipped ones, if any)")
     p.add_argument("--no-classify", action="store_true", help="stop after the images")
+    p.add_argument(
+        "--mirror-average",
+        action="store_true",
+        help="score each candidate as the mean over its image and its three mirror images",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return p.parse_args(argv)
 
@@ -77,11 +82,14 @@ def main(argv: list[str] | None = None) -> int:
         default = DEFAULT_WEIGHTS.get(args.channels)
         if args.weights or (default is not None and default.is_file()):
             classifier = GraspClassifier.load(args.weights, args.channels)
-    run_detection(cloud, params, image_params, classifier=classifier)  # warm-up
-    runs = [
-        run_detection(cloud, params, image_params, classifier=classifier)
-        for _ in range(max(1, args.repeat))
-    ]
+
+    def detect():
+        return run_detection(
+            cloud, params, image_params, classifier=classifier, mirror_average=args.mirror_average
+        )
+
+    detect()  # warm-up
+    runs = [detect() for _ in range(max(1, args.repeat))]
     seconds: dict[str, float | None] = {}
     for stage in (*STAGES, "total"):
         values = [r.seconds[stage] for r in runs]
@@ -94,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         "num_samples": int(last.candidates.num_samples),
         "num_candidates": len(last.candidates.grasps),
         "channels": args.channels,
+        "mirror_average": args.mirror_average,
         "seconds": seconds,
         "candidates_plus_images_s": seconds["candidates"] + seconds["images"],
         "total_runs_s": [r.seconds["total"] for r in runs],

@@ -139,6 +139,28 @@ def test_sample_above_plane_reaches_the_sampler(grpc_client, http_client):
     )
 
 
+def test_mirror_average_rescores_the_same_candidates(grpc_client, http_client, scene):
+    # The option changes the scores, so the order, and nothing else; both transports agree
+    # and the stats say how the grasps were scored.
+    one = grpc_client.detect_request(_request(scene, seed=3))
+    avg = [
+        c.detect_request(_request(scene, seed=3, mirror_average=True))
+        for c in (grpc_client, http_client)
+    ]
+    _same(*(GraspSet.from_response(a) for a in avg))
+    assert avg[0].stats.model == one.stats.model + ", mirror-averaged"
+    g1, ga = GraspSet.from_response(one), GraspSet.from_response(avg[0])
+    assert np.all(np.diff(ga.scores) <= 0), "best first"
+
+    def order(g: GraspSet) -> np.ndarray:
+        return np.lexsort(np.c_[g.positions, g.quaternions].T)
+
+    o1, oa = order(g1), order(ga)
+    np.testing.assert_allclose(g1.positions[o1], ga.positions[oa], atol=1e-9)
+    np.testing.assert_allclose(g1.quaternions[o1], ga.quaternions[oa], atol=1e-9)
+    assert not np.allclose(g1.scores[o1], ga.scores[oa])
+
+
 def test_sdk_detect_options_and_batch(grpc_client, http_client, scene):
     pts, vps, cam = scene
     top = grpc_client.detect(pts, vps, cam, num_samples=SAMPLES, seed=3, max_grasps=5)

@@ -44,6 +44,7 @@ class DetectRequest:
     max_grasps: int = 0  # 0: all
     cluster: bool = False
     cluster_min_inliers: int = 1
+    mirror_average: bool = False  # score as the mean over the image and its 3 mirror images
 
 
 @dataclass(frozen=True)
@@ -112,6 +113,7 @@ class Detector:
                 req.region,
                 classifier=clf,
                 deadline=deadline,
+                mirror_average=req.mirror_average,
             )
         finally:
             self._slots.release()
@@ -129,5 +131,6 @@ class Detector:
             points_used=len(run.candidates.prepared.points),
             candidate_count=len(run.candidates.grasps),
             seconds=seconds,
-            model=self.model_ids[req.representation],
+            model=self.model_ids[req.representation]
+            + (", mirror-averaged" if req.mirror_average else ""),
         )

@@ -37,10 +37,12 @@ def run_detection(
     region: GraspRegion | None = None,
     classifier: GraspClassifier | None = None,
     deadline: Deadline = NO_DEADLINE,
+    mirror_average: bool = False,
 ) -> DetectionRun:
     """Candidates, their images and, with a classifier, their scores (grasps best first).
 
-    The images follow the classifier's representation when one is given."""
+    The images follow the classifier's representation when one is given; ``mirror_average``
+    scores each as the mean over it and its three mirror images (GraspClassifier.score)."""
     if classifier is not None:
         image_params = replace(
             image_params or ImageParams(), representation=classifier.representation
@@ -52,7 +54,7 @@ def run_detection(
     deadline.check("grasp images")
     if classifier is not None:
         t1 = time.perf_counter()
-        scores = classifier.score(images, deadline)
+        scores = classifier.score(images, deadline, mirror_average=mirror_average)
         cs.timings["classify"] = time.perf_counter() - t1
         order = np.argsort(-scores, kind="stable")
         cs = replace(

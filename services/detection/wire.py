@@ -149,6 +149,7 @@ def decode_request(
         max_grasps=p.max_grasps if p.HasField("max_grasps") else 0,
         cluster=p.cluster_grasps,
         cluster_min_inliers=inliers,
+        mirror_average=p.HasField("mirror_average") and p.mirror_average,
     )
 
 

@@ -170,6 +170,7 @@ def detect_scan(args: argparse.Namespace):
         min_score=args.min_score,
         max_grasps=args.max_grasps or None,
         cluster=args.cluster,
+        mirror_average=args.mirror_average or None,
     )
     if args.server:
         with DetectionClient(args.server) as client:
@@ -237,6 +238,7 @@ def _clutter_config(args: argparse.Namespace, **addresses: str):
         sample_above_plane_m=args.sample_above_plane_m,
         above_plane=args.above_plane.replace("-", "_"),
         min_score=args.min_score,
+        mirror_average=args.mirror_average,
         max_attempts=args.max_attempts,
         keep_poured_poses=args.keep_poured_poses,
         same_failure_in_a_row=args.same_failure_in_a_row,
@@ -531,6 +533,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         baseline_weights=args.baseline,
         bootstrap=args.bootstrap,
         views=args.views,
+        baseline_one_pass=args.baseline_one_pass,
     )
     if args.json:
         print(json.dumps(result))
@@ -598,6 +601,12 @@ def _add_retry_options(p: argparse.ArgumentParser) -> None:
         type=float,
         default=0.5,
         help="detect only grasps the classifier scores at least this (0-1)",
+    )
+    p.add_argument(
+        "--mirror-average",
+        action="store_true",
+        help="score each candidate as the mean over its image and its three mirror images "
+        "(4x the classify stage)",
     )
     p.add_argument(
         "--same-failure-in-a-row",
@@ -704,6 +713,12 @@ def build_parser() -> argparse.ArgumentParser:
     det.add_argument("--min-score", type=float, default=None)
     det.add_argument("--max-grasps", type=int, default=0, help="0: all")
     det.add_argument("--cluster", action="store_true", help="GPD's grasp clustering")
+    det.add_argument(
+        "--mirror-average",
+        action="store_true",
+        help="score each candidate as the mean over its image and its three mirror images "
+        "(4x the classify stage)",
+    )
     det.add_argument("--top", type=int, default=10, help="grasps printed and drawn")
     det.add_argument("--json", metavar="OUT.json", help="write the grasps, best first")
     det.add_argument("--png", metavar="OUT.png", help="draw the cloud and the best grasps")
@@ -809,6 +824,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument(
         "--baseline", help="another weights file scored on the same examples (paired differences)"
+    )
+    ev.add_argument(
+        "--baseline-one-pass",
+        action="store_true",
+        help="score the baseline in one pass even with --mirror-average (the same weights as "
+        "--baseline: the effect of the averaging alone)",
     )
     ev.add_argument(
         "--bootstrap",

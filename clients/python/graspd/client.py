@@ -63,6 +63,7 @@ def build_detect_request(
     min_aperture_m: float | None = None,
     max_aperture_m: float | None = None,
     sample_above_plane_m: float | None = None,
+    mirror_average: bool | None = None,
     region_indices: Sequence[int] | None = None,
     sample_points: np.ndarray | None = None,
     region_box: tuple[Sequence[float], Sequence[float]] | None = None,
@@ -92,6 +93,7 @@ def build_detect_request(
         ("min_aperture_m", min_aperture_m),
         ("max_aperture_m", max_aperture_m),
         ("sample_above_plane_m", sample_above_plane_m),
+        ("mirror_average", mirror_average),
     ):
         if value is not None:
             setattr(p, name, value)

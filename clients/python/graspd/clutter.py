@@ -82,6 +82,10 @@ class ClutterConfig:
     # "hundreds of grasp candidates"): the best max_grasps of those scoring at least min_score.
     min_score: float = 0.5
     max_grasps: int = 300
+    # Score each candidate as the mean over its grasp image and the image's three mirror
+    # images (the detection service's mirror_average: 4x the classify stage). Off by default
+    # (measured in docs/results.md, section 15).
+    mirror_average: bool = False
     # The hand GPD searches for: the one the shipped networks were trained with (GPD's default:
     # 1 cm fingers, 12 cm outer diameter, 6 cm deep, 2 cm high, 1 cm initial bite), since the
     # grasp images are the closing region scaled to the unit cube and a 9 cm hand (GPD's
@@ -394,6 +398,8 @@ class ClutterRunner:
         req.params.num_samples = num_samples or c.num_samples
         req.params.min_score = c.min_score
         req.params.max_grasps = c.max_grasps
+        if c.mirror_average:
+            req.params.mirror_average = True
         req.params.min_aperture_m = c.min_aperture_m
         req.params.max_aperture_m = c.max_aperture_m
         if above_plane is not None:
@@ -426,6 +432,7 @@ class ClutterRunner:
             "attempt": attempt,
             "num_samples": req.params.num_samples,
             "sample_above_plane_m": above_plane,
+            "mirror_average": c.mirror_average,
             "grasps_detected": len(det.grasps),
             "plans": len(plans.plans),
             "pruned": {

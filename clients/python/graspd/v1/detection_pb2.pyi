@@ -47,7 +47,7 @@ class SamplePoints(_message.Message):
     def __init__(self, points: _Optional[_Iterable[_Union[_geometry_pb2.Vector3, _Mapping]]] = ...) -> None: ...
 
 class DetectionParams(_message.Message):
-    __slots__ = ("num_samples", "num_orientations", "representation", "min_score", "max_grasps", "cluster_grasps", "cluster_min_inliers", "seed", "workspace", "voxel_size_m", "check_behind_hand", "min_aperture_m", "max_aperture_m", "sample_above_plane_m")
+    __slots__ = ("num_samples", "num_orientations", "representation", "min_score", "max_grasps", "cluster_grasps", "cluster_min_inliers", "seed", "workspace", "voxel_size_m", "check_behind_hand", "min_aperture_m", "max_aperture_m", "sample_above_plane_m", "mirror_average")
     NUM_SAMPLES_FIELD_NUMBER: _ClassVar[int]
     NUM_ORIENTATIONS_FIELD_NUMBER: _ClassVar[int]
     REPRESENTATION_FIELD_NUMBER: _ClassVar[int]
@@ -62,6 +62,7 @@ class DetectionParams(_message.Message):
     MIN_APERTURE_M_FIELD_NUMBER: _ClassVar[int]
     MAX_APERTURE_M_FIELD_NUMBER: _ClassVar[int]
     SAMPLE_ABOVE_PLANE_M_FIELD_NUMBER: _ClassVar[int]
+    MIRROR_AVERAGE_FIELD_NUMBER: _ClassVar[int]
     num_samples: int
     num_orientations: int
     representation: ImageRepresentation
@@ -76,7 +77,8 @@ class DetectionParams(_message.Message):
     min_aperture_m: float
     max_aperture_m: float
     sample_above_plane_m: float
-    def __init__(self, num_samples: _Optional[int] = ..., num_orientations: _Optional[int] = ..., representation: _Optional[_Union[ImageRepresentation, str]] = ..., min_score: _Optional[float] = ..., max_grasps: _Optional[int] = ..., cluster_grasps: _Optional[bool] = ..., cluster_min_inliers: _Optional[int] = ..., seed: _Optional[int] = ..., workspace: _Optional[_Union[_geometry_pb2.Box, _Mapping]] = ..., voxel_size_m: _Optional[float] = ..., check_behind_hand: _Optional[bool] = ..., min_aperture_m: _Optional[float] = ..., max_aperture_m: _Optional[float] = ..., sample_above_plane_m: _Optional[float] = ...) -> None: ...
+    mirror_average: bool
+    def __init__(self, num_samples: _Optional[int] = ..., num_orientations: _Optional[int] = ..., representation: _Optional[_Union[ImageRepresentation, str]] = ..., min_score: _Optional[float] = ..., max_grasps: _Optional[int] = ..., cluster_grasps: _Optional[bool] = ..., cluster_min_inliers: _Optional[int] = ..., seed: _Optional[int] = ..., workspace: _Optional[_Union[_geometry_pb2.Box, _Mapping]] = ..., voxel_size_m: _Optional[float] = ..., check_behind_hand: _Optional[bool] = ..., min_aperture_m: _Optional[float] = ..., max_aperture_m: _Optional[float] = ..., sample_above_plane_m: _Optional[float] = ..., mirror_average: _Optional[bool] = ...) -> None: ...
 
 class DetectGraspsRequest(_message.Message):
     __slots__ = ("cloud", "region", "hand", "params")
