@@ -28,6 +28,10 @@ from services.detection.pipeline import DetectionRun, run_detection
 
 _REPO = Path(__file__).resolve().parents[3]
 DEMO_SCAN = _REPO.parent / "shared" / "data" / "real-scans" / "table_mug.pcd"
+MIRROR_AVERAGE_HELP = (
+    "score each candidate as the mean over its image and its three mirror images "
+    "(4x the classify stage)"
+)
 
 
 def candidates_json(run: DetectionRun) -> list[dict]:
@@ -602,12 +606,7 @@ def _add_retry_options(p: argparse.ArgumentParser) -> None:
         default=0.5,
         help="detect only grasps the classifier scores at least this (0-1)",
     )
-    p.add_argument(
-        "--mirror-average",
-        action="store_true",
-        help="score each candidate as the mean over its image and its three mirror images "
-        "(4x the classify stage)",
-    )
+    p.add_argument("--mirror-average", action="store_true", help=MIRROR_AVERAGE_HELP)
     p.add_argument(
         "--same-failure-in-a-row",
         action="store_true",
@@ -713,12 +712,7 @@ def build_parser() -> argparse.ArgumentParser:
     det.add_argument("--min-score", type=float, default=None)
     det.add_argument("--max-grasps", type=int, default=0, help="0: all")
     det.add_argument("--cluster", action="store_true", help="GPD's grasp clustering")
-    det.add_argument(
-        "--mirror-average",
-        action="store_true",
-        help="score each candidate as the mean over its image and its three mirror images "
-        "(4x the classify stage)",
-    )
+    det.add_argument("--mirror-average", action="store_true", help=MIRROR_AVERAGE_HELP)
     det.add_argument("--top", type=int, default=10, help="grasps printed and drawn")
     det.add_argument("--json", metavar="OUT.json", help="write the grasps, best first")
     det.add_argument("--png", metavar="OUT.png", help="draw the cloud and the best grasps")
