@@ -43,7 +43,6 @@ def test_robot_calls_without_the_token_are_refused():
             with RobotClient(address, token="s3") as robot:
                 robot.reset(seed=0, object_names=["061_foam_brick"])
                 assert len(robot.state().objects) == 1
-                core.session.last_used = -1e9
     finally:
         srv.stop(1.0)
 

@@ -112,14 +112,29 @@ def test_a_box_lying_flat_in_the_tray_is_turned_and_stays_graspable(sim, name):
     assert pose[2, 3] < sim.settings.layout.tray_floor_top_z + 0.06
 
 
-def test_a_scene_is_the_same_with_righting_off_and_replays_with_it_on(sim):
-    """Seeded: the same seed and righting give the same scene. (In scene 1007 the potted meat
-    can and the pudding box land on broad faces.)"""
+def _deepest_overlap_m(sim) -> float:
+    """The deepest interpenetration between any two objects (0 when none touch)."""
+    bodies = [o.body for o in sim.objects]
+    depth = 0.0
+    for i, a in enumerate(bodies):
+        for b in bodies[i + 1 :]:
+            for c in pb.getClosestPoints(a, b, 0.0, physicsClientId=sim.client):
+                depth = max(depth, -c[8])
+    return depth
+
+
+def test_a_righted_scene_replays_and_holds_on_any_machine(sim):
+    """Which objects a pour lays flat depends on the CPU's float rounding, so this checks what
+    holds on any machine: the same seed and righting give the same scene twice on this one,
+    righting only names objects that are in it, everything stays in the tray, nothing overlaps,
+    and keeping the poured poses turns nothing."""
     kept = sim.reset_scene(1007, right=False)
     assert sim.righted == []
     first = sim.reset_scene(1007, right=True)
     turned = list(sim.righted)
-    assert turned
+    assert set(turned) <= {o.object_id for o in sim.objects}
+    assert len(first.objects_in_tray) == len(kept.objects_in_tray) == 10
+    assert _deepest_overlap_m(sim) < 0.005
     again = sim.reset_scene(1007, right=True)
     assert sim.righted == turned
 
@@ -127,5 +142,4 @@ def test_a_scene_is_the_same_with_righting_off_and_replays_with_it_on(sim):
         return {o.object_id: o.position for o in st.objects_in_tray + st.objects_out_of_tray}
 
     a, b = pos(first), pos(again)
-    assert all(np.allclose(a[i], b[i], atol=1e-6) for i in a)
-    assert len(first.objects_in_tray) == len(kept.objects_in_tray) == 10
+    assert a.keys() == b.keys() and all(np.allclose(a[i], b[i], atol=1e-6) for i in a)

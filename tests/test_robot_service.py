@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -9,21 +11,17 @@ from graspd.client import RobotClient
 from graspd.rpc import GraspdError
 from graspd.v1 import joints_pb2, planning_pb2, robot_pb2
 from graspd.wire import decode_point_cloud
-from services.common.server import ServiceServer
-from services.robot.api import RobotCore, RobotSettings, robot_service
 from services.robot.scripted import topdown_grasp_on
+from tests.conftest import end_any_session
 
 BRICK = "061_foam_brick"
 
 
-@pytest.fixture(scope="module")
-def served():
-    core = RobotCore(lease_s=60.0)
-    srv = ServiceServer(robot_service(core), RobotSettings(grpc_port=0, http_port=0))
-    srv.on_stop = core.close
-    srv.start(wait_ready=True)
-    yield srv, core
-    srv.stop(1.0)
+@pytest.fixture
+def served(robot_server):
+    """The module's robot service, left free for the next test even when this one fails."""
+    yield robot_server
+    end_any_session(robot_server[0].grpc_address)
 
 
 def _plan_msg(names, plan) -> planning_pb2.GraspPlan:
@@ -59,29 +57,29 @@ def test_every_rpc_and_a_scripted_grasp(served, transport):
         assert out.success, out
         assert out.object_name == BRICK and list(out.removed_object_ids) == [reset.objects[0].id]
         assert robot.state().objects == []
-        # Leave the robot free for the other tests.
-        core.session.last_used = -1e9
 
 
 @pytest.mark.parametrize("transport", ["grpc", "http"])
-def test_reset_rights_boxes_that_landed_flat_unless_asked_to_keep_the_poses(served, transport):
-    srv, core = served
+def test_reset_replays_its_righting_and_keeps_the_poured_poses_when_asked(served, transport):
+    # Which objects a pour lays flat depends on the CPU's float rounding (tests of righting
+    # itself place the objects: test_robot_righting.py); this checks what holds anywhere.
+    srv, _ = served
     address = srv.grpc_address if transport == "grpc" else srv.http_url
     with RobotClient(address, timeout_s=120) as robot:
-        # scene 1007: the potted meat can and the pudding box land on broad faces
         righted = robot.reset(seed=1007)
-        names = {o.id: o.name for o in righted.objects}
-        assert {names[i] for i in righted.righted_object_ids} == {
-            "008_pudding_box",
-            "010_potted_meat_can",
-        }
+        ids = {o.id for o in righted.objects}
+        assert set(righted.righted_object_ids) <= ids and len(righted.objects) == 10
+        again = robot.reset(seed=1007)
+        assert list(again.righted_object_ids) == list(righted.righted_object_ids)
+        assert [(o.id, o.pose.position.x, o.pose.position.y) for o in again.objects] == [
+            (o.id, o.pose.position.x, o.pose.position.y) for o in righted.objects
+        ]
         kept = robot.reset(seed=1007, keep_poured_poses=True)
         assert list(kept.righted_object_ids) == [] and len(kept.objects) == 10
-        core.session.last_used = -1e9  # leave the robot free for the other tests
 
 
 def test_a_second_driver_is_refused(served):
-    srv, core = served
+    srv, _ = served
     with RobotClient(srv.grpc_address) as first, RobotClient(srv.http_url) as second:
         first.reset(seed=1, object_names=[BRICK])
         with pytest.raises(GraspdError) as info:
@@ -92,11 +90,46 @@ def test_a_second_driver_is_refused(served):
         assert info.value.code == "FAILED_PRECONDITION"
         second.state()  # reading is allowed
         first.capture("passive")  # the driver still drives
-        core.session.last_used = -1e9  # the lease runs out ...
-        second.reset(seed=2, object_names=[BRICK])  # ... and another may take over
-        with pytest.raises(GraspdError):
+        assert first.end_session()  # the driver is done ...
+        assert not first.end_session()  # (once is enough)
+        second.reset(seed=2, object_names=[BRICK])  # ... and another may drive at once
+        with pytest.raises(GraspdError) as info:
             first.capture("passive")
-        core.session.last_used = -1e9
+        assert info.value.code == "FAILED_PRECONDITION"
+
+
+def test_an_idle_session_can_be_taken_over_after_its_lease(served, monkeypatch):
+    srv, core = served
+    monkeypatch.setattr(core, "lease_s", 0.5)
+    with RobotClient(srv.grpc_address) as first, RobotClient(srv.http_url) as second:
+        first.reset(seed=1, object_names=[BRICK])
+        with pytest.raises(GraspdError):
+            second.reset(seed=2, object_names=[BRICK])
+        time.sleep(0.6)  # the lease runs out ...
+        second.reset(seed=2, object_names=[BRICK])  # ... and another may take over
+        with pytest.raises(GraspdError) as info:
+            first.capture("passive")
+        assert info.value.code == "FAILED_PRECONDITION"
+        assert not first.end_session()  # its session is gone; ending it changes nothing
+        monkeypatch.setattr(core, "lease_s", 60.0)
+        assert second.state().session_id == second.session_id
+
+
+def test_end_session_needs_an_id_and_only_ends_its_own(served):
+    srv, _ = served
+    with RobotClient(srv.grpc_address) as robot:
+        robot.reset(seed=0, object_names=[BRICK])
+        for bad in ("", "not-the-session"):
+            req = robot_pb2.EndSessionRequest(session_id=bad)
+            if not bad:
+                with pytest.raises(GraspdError) as info:
+                    robot._call("EndSession", req, robot_pb2.EndSessionResponse)
+                assert info.value.code == "INVALID_ARGUMENT" and info.value.field == "session_id"
+            else:
+                assert not robot._call("EndSession", req, robot_pb2.EndSessionResponse).ended
+        assert robot.state().session_id == robot.session_id  # still the driver
+    with RobotClient(srv.http_url) as reader:
+        assert reader.state().session_id == ""  # closing the client ended the session
 
 
 @pytest.mark.parametrize(
@@ -127,11 +160,10 @@ def test_bad_plans_are_invalid_argument_and_change_nothing(served, change, field
             o.pose.position.x for o in before.objects
         ]
         assert list(after.joint_state.positions_rad) == list(before.joint_state.positions_rad)
-        core.session.last_used = -1e9
 
 
 def test_unknown_object_name_and_mode(served):
-    srv, core = served
+    srv, _ = served
     with RobotClient(srv.grpc_address) as robot:
         with pytest.raises(GraspdError) as info:
             robot.reset(seed=0, object_names=["no_such_object"])
@@ -141,19 +173,16 @@ def test_unknown_object_name_and_mode(served):
         with pytest.raises(GraspdError) as info:
             robot._call("Capture", req, robot_pb2.CaptureResponse)
         assert info.value.field == "mode"
-        core.session.last_used = -1e9
 
 
 def test_the_clutter_runner_waits_out_a_call_its_killed_predecessor_left_running(served, tmp_path):
     # A SIGKILLed runner's last Execute goes on running on the robot; the restarted runner's
     # ResetScene found it busy and the run failed (seen in CI). It must wait for it instead.
     import threading
-    import time
 
     from graspd.clutter import ClutterConfig, ClutterRunner
 
     srv, core = served
-    core.session.last_used = -1e9
     cfg = ClutterConfig(
         scenario="passive", rounds=1, seed=0, out=str(tmp_path), robot=srv.grpc_address
     )
@@ -174,4 +203,3 @@ def test_the_clutter_runner_waits_out_a_call_its_killed_predecessor_left_running
         assert info.value.code == "INVALID_ARGUMENT" and info.value.field == "mode"
     finally:
         runner.close()
-        core.session.last_used = -1e9

@@ -2,7 +2,8 @@
 
 One driver at a time: ResetScene opens a session (or continues the caller's), and Capture,
 ExecutePlan and a later ResetScene must name it; another caller gets FAILED_PRECONDITION until
-the session has been idle for ``lease_s``. RobotSim is not thread safe, so every call runs
+the session has been idle for ``lease_s`` or its driver ends it (EndSession, which the SDK's
+RobotClient calls when it closes). RobotSim is not thread safe, so every call runs
 under one lock. A state-changing call that finds another one running is refused
 (FAILED_PRECONDITION) rather than queued behind a motion it did not ask for; GetState and
 Render are short, so every call waits for those (up to its deadline). Refusing while a reader
@@ -149,6 +150,7 @@ class RobotCore:
                 self.session = before  # a refused request opens no session
                 raise
             self.seed = int(msg.seed)
+            self.session.last_used = time.monotonic()  # idle from the end of the pour
             return robot_pb2.ResetSceneResponse(
                 session_id=session,
                 objects=self._objects(state),
@@ -156,12 +158,26 @@ class RobotCore:
                 righted_object_ids=self.sim.righted,
             )
 
+    def end_session(self, msg: robot_pb2.EndSessionRequest, deadline: Deadline):
+        """Free the robot at once. Only the session's own id ends it; ending one that already
+        ended (or was taken over) changes nothing and answers ended=False. It waits for a call
+        in progress, so a motion is never cut short."""
+        if not msg.session_id:
+            raise InvalidArgumentError("session_id", "is required (the id ResetScene returned)")
+        with self._shared(deadline):
+            s = self.session
+            ended = bool(s.session_id) and msg.session_id == s.session_id
+            if ended:
+                self.session = _Session()
+        return robot_pb2.EndSessionResponse(ended=ended)
+
     def capture(self, msg: robot_pb2.CaptureRequest, deadline: Deadline):
         if msg.mode not in MODES:
             raise InvalidArgumentError("mode", f"unknown capture mode {msg.mode}")
         with self._exclusive(deadline):
             self._claim(msg.session_id, opening=False)
             cap = self.sim.capture(MODES[msg.mode], noise=not msg.noise_free)
+            self.session.last_used = time.monotonic()
         quats = quaternions_from_rotations(cap.camera_poses[:, :3, :3])
         return robot_pb2.CaptureResponse(
             cloud=point_cloud_pb2.SensedCloud(
@@ -294,6 +310,14 @@ def robot_service(core: RobotCore) -> ServiceDef:
                 core.reset,
                 "/v1/scene:reset",
                 "Pour a new scene (opens a session)",
+            ),
+            m(
+                "EndSession",
+                robot_pb2.EndSessionRequest,
+                robot_pb2.EndSessionResponse,
+                core.end_session,
+                "/v1/session:end",
+                "End the caller's session (frees the robot for another driver)",
             ),
             m(
                 "Capture",

@@ -166,11 +166,14 @@ class PlannerClient(ServiceClient):
 
 
 class RobotClient(ServiceClient):
-    """A client of graspd.v1.RobotService; it keeps the session ResetScene opened."""
+    """A client of graspd.v1.RobotService; it keeps the session ResetScene opened and ends it
+    when the client closes (the end of a ``with`` block, also on an exception), so the robot
+    is free for the next driver at once rather than after the lease runs out."""
 
     service_full_name = "graspd.v1.RobotService"
     http_paths: ClassVar[dict[str, str]] = {
         "ResetScene": "/v1/scene:reset",
+        "EndSession": "/v1/session:end",
         "Capture": "/v1/scene:capture",
         "ExecutePlan": "/v1/plans:execute",
         "GetState": "/v1/state:get",
@@ -197,6 +200,29 @@ class RobotClient(ServiceClient):
         resp = self._call("ResetScene", req, robot_pb2.ResetSceneResponse, timeout_s)
         self.session_id = resp.session_id
         return resp
+
+    def end_session(self, session_id: str | None = None, timeout_s=None) -> bool:
+        """End this client's session (or the one named); True when it was the robot's active
+        one. Ending a session that already ended changes nothing."""
+        sid = self.session_id if session_id is None else session_id
+        if not sid:
+            return False
+        req = robot_pb2.EndSessionRequest(session_id=sid)
+        resp = self._call("EndSession", req, robot_pb2.EndSessionResponse, timeout_s)
+        if sid == self.session_id:
+            self.session_id = ""
+        return resp.ended
+
+    def close(self) -> None:
+        """End the session (best effort: a robot that is gone has no lease to free), then
+        close the connection."""
+        try:
+            if self.session_id:
+                self.end_session(timeout_s=10.0)
+        except GraspdError:
+            pass
+        finally:
+            super().close()
 
     def capture(self, mode: str = "passive", noise_free: bool = False, timeout_s=None):
         modes = {"passive": robot_pb2.CAPTURE_MODE_PASSIVE, "active": robot_pb2.CAPTURE_MODE_ACTIVE}

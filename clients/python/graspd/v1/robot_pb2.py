@@ -28,39 +28,43 @@ from graspd.v1 import planning_pb2 as graspd_dot_v1_dot_planning__pb2
 from graspd.v1 import point_cloud_pb2 as graspd_dot_v1_dot_point__cloud__pb2
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x15graspd/v1/robot.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\x1a\x16graspd/v1/joints.proto\x1a\x18graspd/v1/planning.proto\x1a\x1bgraspd/v1/point_cloud.proto\"i\n\x0bSceneObject\x12\n\n\x02id\x18\x01 \x01(\r\x12\x0c\n\x04name\x18\x02 \x01(\t\x12\x10\n\x08\x63\x61tegory\x18\x03 \x01(\t\x12\x1d\n\x04pose\x18\x04 \x01(\x0b\x32\x0f.graspd.v1.Pose\x12\x0f\n\x07in_tray\x18\x05 \x01(\x08\"f\n\x11ResetSceneRequest\x12\x0c\n\x04seed\x18\x01 \x01(\x04\x12\x14\n\x0cobject_names\x18\x02 \x03(\t\x12\x12\n\nsession_id\x18\x03 \x01(\t\x12\x19\n\x11keep_poured_poses\x18\x04 \x01(\x08\"~\n\x12ResetSceneResponse\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\'\n\x07objects\x18\x02 \x03(\x0b\x32\x16.graspd.v1.SceneObject\x12\x0f\n\x07seconds\x18\x03 \x01(\x01\x12\x1a\n\x12righted_object_ids\x18\x04 \x03(\r\"^\n\x0e\x43\x61ptureRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12$\n\x04mode\x18\x02 \x01(\x0e\x32\x16.graspd.v1.CaptureMode\x12\x12\n\nnoise_free\x18\x03 \x01(\x08\"I\n\x0f\x43\x61ptureResponse\x12%\n\x05\x63loud\x18\x01 \x01(\x0b\x32\x16.graspd.v1.SensedCloud\x12\x0f\n\x07seconds\x18\x02 \x01(\x01\"L\n\x12\x45xecutePlanRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\"\n\x04plan\x18\x02 \x01(\x0b\x32\x14.graspd.v1.GraspPlan\"\xf7\x01\n\x13\x45xecutePlanResponse\x12\x0f\n\x07success\x18\x01 \x01(\x08\x12.\n\rfailure_cause\x18\x02 \x01(\x0e\x32\x17.graspd.v1.FailureCause\x12\x11\n\tobject_id\x18\x03 \x01(\r\x12\x13\n\x0bobject_name\x18\x04 \x01(\t\x12\x1a\n\x12removed_object_ids\x18\x05 \x03(\r\x12\x0f\n\x07seconds\x18\x06 \x01(\x01\x12\x19\n\x11simulated_seconds\x18\x07 \x01(\x01\x12\x15\n\rcollided_with\x18\x08 \x01(\t\x12\x18\n\x10\x63ollision_detail\x18\t \x01(\t\"\x11\n\x0fGetStateRequest\"\x89\x01\n\x10GetStateResponse\x12\'\n\x07objects\x18\x01 \x03(\x0b\x32\x16.graspd.v1.SceneObject\x12*\n\x0bjoint_state\x18\x02 \x01(\x0b\x32\x15.graspd.v1.JointState\x12\x0c\n\x04seed\x18\x03 \x01(\x04\x12\x12\n\nsession_id\x18\x04 \x01(\t\"y\n\rRenderRequest\x12\x1f\n\x03\x65ye\x18\x01 \x01(\x0b\x32\x12.graspd.v1.Vector3\x12\"\n\x06target\x18\x02 \x01(\x0b\x32\x12.graspd.v1.Vector3\x12\x10\n\x08width_px\x18\x03 \x01(\r\x12\x11\n\theight_px\x18\x04 \x01(\r\"\x1d\n\x0eRenderResponse\x12\x0b\n\x03png\x18\x01 \x01(\x0c*^\n\x0b\x43\x61ptureMode\x12\x1c\n\x18\x43\x41PTURE_MODE_UNSPECIFIED\x10\x00\x12\x18\n\x14\x43\x41PTURE_MODE_PASSIVE\x10\x01\x12\x17\n\x13\x43\x41PTURE_MODE_ACTIVE\x10\x02*\xc3\x01\n\x0c\x46\x61ilureCause\x12\x1d\n\x19\x46\x41ILURE_CAUSE_UNSPECIFIED\x10\x00\x12\x1c\n\x18\x46\x41ILURE_CAUSE_NO_CONTACT\x10\x01\x12$\n FAILURE_CAUSE_SLIPPED_OR_DROPPED\x10\x02\x12*\n&FAILURE_CAUSE_COLLISION_BEFORE_CLOSING\x10\x03\x12$\n FAILURE_CAUSE_OBJECT_KNOCKED_OUT\x10\x04\x32\xed\x02\n\x0cRobotService\x12I\n\nResetScene\x12\x1c.graspd.v1.ResetSceneRequest\x1a\x1d.graspd.v1.ResetSceneResponse\x12@\n\x07\x43\x61pture\x12\x19.graspd.v1.CaptureRequest\x1a\x1a.graspd.v1.CaptureResponse\x12L\n\x0b\x45xecutePlan\x12\x1d.graspd.v1.ExecutePlanRequest\x1a\x1e.graspd.v1.ExecutePlanResponse\x12\x43\n\x08GetState\x12\x1a.graspd.v1.GetStateRequest\x1a\x1b.graspd.v1.GetStateResponse\x12=\n\x06Render\x12\x18.graspd.v1.RenderRequest\x1a\x19.graspd.v1.RenderResponseb\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x15graspd/v1/robot.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\x1a\x16graspd/v1/joints.proto\x1a\x18graspd/v1/planning.proto\x1a\x1bgraspd/v1/point_cloud.proto\"i\n\x0bSceneObject\x12\n\n\x02id\x18\x01 \x01(\r\x12\x0c\n\x04name\x18\x02 \x01(\t\x12\x10\n\x08\x63\x61tegory\x18\x03 \x01(\t\x12\x1d\n\x04pose\x18\x04 \x01(\x0b\x32\x0f.graspd.v1.Pose\x12\x0f\n\x07in_tray\x18\x05 \x01(\x08\"f\n\x11ResetSceneRequest\x12\x0c\n\x04seed\x18\x01 \x01(\x04\x12\x14\n\x0cobject_names\x18\x02 \x03(\t\x12\x12\n\nsession_id\x18\x03 \x01(\t\x12\x19\n\x11keep_poured_poses\x18\x04 \x01(\x08\"~\n\x12ResetSceneResponse\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\'\n\x07objects\x18\x02 \x03(\x0b\x32\x16.graspd.v1.SceneObject\x12\x0f\n\x07seconds\x18\x03 \x01(\x01\x12\x1a\n\x12righted_object_ids\x18\x04 \x03(\r\"\'\n\x11\x45ndSessionRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\"#\n\x12\x45ndSessionResponse\x12\r\n\x05\x65nded\x18\x01 \x01(\x08\"^\n\x0e\x43\x61ptureRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12$\n\x04mode\x18\x02 \x01(\x0e\x32\x16.graspd.v1.CaptureMode\x12\x12\n\nnoise_free\x18\x03 \x01(\x08\"I\n\x0f\x43\x61ptureResponse\x12%\n\x05\x63loud\x18\x01 \x01(\x0b\x32\x16.graspd.v1.SensedCloud\x12\x0f\n\x07seconds\x18\x02 \x01(\x01\"L\n\x12\x45xecutePlanRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\"\n\x04plan\x18\x02 \x01(\x0b\x32\x14.graspd.v1.GraspPlan\"\xf7\x01\n\x13\x45xecutePlanResponse\x12\x0f\n\x07success\x18\x01 \x01(\x08\x12.\n\rfailure_cause\x18\x02 \x01(\x0e\x32\x17.graspd.v1.FailureCause\x12\x11\n\tobject_id\x18\x03 \x01(\r\x12\x13\n\x0bobject_name\x18\x04 \x01(\t\x12\x1a\n\x12removed_object_ids\x18\x05 \x03(\r\x12\x0f\n\x07seconds\x18\x06 \x01(\x01\x12\x19\n\x11simulated_seconds\x18\x07 \x01(\x01\x12\x15\n\rcollided_with\x18\x08 \x01(\t\x12\x18\n\x10\x63ollision_detail\x18\t \x01(\t\"\x11\n\x0fGetStateRequest\"\x89\x01\n\x10GetStateResponse\x12\'\n\x07objects\x18\x01 \x03(\x0b\x32\x16.graspd.v1.SceneObject\x12*\n\x0bjoint_state\x18\x02 \x01(\x0b\x32\x15.graspd.v1.JointState\x12\x0c\n\x04seed\x18\x03 \x01(\x04\x12\x12\n\nsession_id\x18\x04 \x01(\t\"y\n\rRenderRequest\x12\x1f\n\x03\x65ye\x18\x01 \x01(\x0b\x32\x12.graspd.v1.Vector3\x12\"\n\x06target\x18\x02 \x01(\x0b\x32\x12.graspd.v1.Vector3\x12\x10\n\x08width_px\x18\x03 \x01(\r\x12\x11\n\theight_px\x18\x04 \x01(\r\"\x1d\n\x0eRenderResponse\x12\x0b\n\x03png\x18\x01 \x01(\x0c*^\n\x0b\x43\x61ptureMode\x12\x1c\n\x18\x43\x41PTURE_MODE_UNSPECIFIED\x10\x00\x12\x18\n\x14\x43\x41PTURE_MODE_PASSIVE\x10\x01\x12\x17\n\x13\x43\x41PTURE_MODE_ACTIVE\x10\x02*\xc3\x01\n\x0c\x46\x61ilureCause\x12\x1d\n\x19\x46\x41ILURE_CAUSE_UNSPECIFIED\x10\x00\x12\x1c\n\x18\x46\x41ILURE_CAUSE_NO_CONTACT\x10\x01\x12$\n FAILURE_CAUSE_SLIPPED_OR_DROPPED\x10\x02\x12*\n&FAILURE_CAUSE_COLLISION_BEFORE_CLOSING\x10\x03\x12$\n FAILURE_CAUSE_OBJECT_KNOCKED_OUT\x10\x04\x32\xb8\x03\n\x0cRobotService\x12I\n\nResetScene\x12\x1c.graspd.v1.ResetSceneRequest\x1a\x1d.graspd.v1.ResetSceneResponse\x12I\n\nEndSession\x12\x1c.graspd.v1.EndSessionRequest\x1a\x1d.graspd.v1.EndSessionResponse\x12@\n\x07\x43\x61pture\x12\x19.graspd.v1.CaptureRequest\x1a\x1a.graspd.v1.CaptureResponse\x12L\n\x0b\x45xecutePlan\x12\x1d.graspd.v1.ExecutePlanRequest\x1a\x1e.graspd.v1.ExecutePlanResponse\x12\x43\n\x08GetState\x12\x1a.graspd.v1.GetStateRequest\x1a\x1b.graspd.v1.GetStateResponse\x12=\n\x06Render\x12\x18.graspd.v1.RenderRequest\x1a\x19.graspd.v1.RenderResponseb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
 _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'graspd.v1.robot_pb2', _globals)
 if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
-  _globals['_CAPTUREMODE']._serialized_start=1292
-  _globals['_CAPTUREMODE']._serialized_end=1386
-  _globals['_FAILURECAUSE']._serialized_start=1389
-  _globals['_FAILURECAUSE']._serialized_end=1584
+  _globals['_CAPTUREMODE']._serialized_start=1370
+  _globals['_CAPTUREMODE']._serialized_end=1464
+  _globals['_FAILURECAUSE']._serialized_start=1467
+  _globals['_FAILURECAUSE']._serialized_end=1662
   _globals['_SCENEOBJECT']._serialized_start=141
   _globals['_SCENEOBJECT']._serialized_end=246
   _globals['_RESETSCENEREQUEST']._serialized_start=248
   _globals['_RESETSCENEREQUEST']._serialized_end=350
   _globals['_RESETSCENERESPONSE']._serialized_start=352
   _globals['_RESETSCENERESPONSE']._serialized_end=478
-  _globals['_CAPTUREREQUEST']._serialized_start=480
-  _globals['_CAPTUREREQUEST']._serialized_end=574
-  _globals['_CAPTURERESPONSE']._serialized_start=576
-  _globals['_CAPTURERESPONSE']._serialized_end=649
-  _globals['_EXECUTEPLANREQUEST']._serialized_start=651
-  _globals['_EXECUTEPLANREQUEST']._serialized_end=727
-  _globals['_EXECUTEPLANRESPONSE']._serialized_start=730
-  _globals['_EXECUTEPLANRESPONSE']._serialized_end=977
-  _globals['_GETSTATEREQUEST']._serialized_start=979
-  _globals['_GETSTATEREQUEST']._serialized_end=996
-  _globals['_GETSTATERESPONSE']._serialized_start=999
-  _globals['_GETSTATERESPONSE']._serialized_end=1136
-  _globals['_RENDERREQUEST']._serialized_start=1138
-  _globals['_RENDERREQUEST']._serialized_end=1259
-  _globals['_RENDERRESPONSE']._serialized_start=1261
-  _globals['_RENDERRESPONSE']._serialized_end=1290
-  _globals['_ROBOTSERVICE']._serialized_start=1587
-  _globals['_ROBOTSERVICE']._serialized_end=1952
+  _globals['_ENDSESSIONREQUEST']._serialized_start=480
+  _globals['_ENDSESSIONREQUEST']._serialized_end=519
+  _globals['_ENDSESSIONRESPONSE']._serialized_start=521
+  _globals['_ENDSESSIONRESPONSE']._serialized_end=556
+  _globals['_CAPTUREREQUEST']._serialized_start=558
+  _globals['_CAPTUREREQUEST']._serialized_end=652
+  _globals['_CAPTURERESPONSE']._serialized_start=654
+  _globals['_CAPTURERESPONSE']._serialized_end=727
+  _globals['_EXECUTEPLANREQUEST']._serialized_start=729
+  _globals['_EXECUTEPLANREQUEST']._serialized_end=805
+  _globals['_EXECUTEPLANRESPONSE']._serialized_start=808
+  _globals['_EXECUTEPLANRESPONSE']._serialized_end=1055
+  _globals['_GETSTATEREQUEST']._serialized_start=1057
+  _globals['_GETSTATEREQUEST']._serialized_end=1074
+  _globals['_GETSTATERESPONSE']._serialized_start=1077
+  _globals['_GETSTATERESPONSE']._serialized_end=1214
+  _globals['_RENDERREQUEST']._serialized_start=1216
+  _globals['_RENDERREQUEST']._serialized_end=1337
+  _globals['_RENDERRESPONSE']._serialized_start=1339
+  _globals['_RENDERRESPONSE']._serialized_end=1368
+  _globals['_ROBOTSERVICE']._serialized_start=1665
+  _globals['_ROBOTSERVICE']._serialized_end=2105
 # @@protoc_insertion_point(module_scope)

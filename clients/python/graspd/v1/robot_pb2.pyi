@@ -71,6 +71,18 @@ class ResetSceneResponse(_message.Message):
     righted_object_ids: _containers.RepeatedScalarFieldContainer[int]
     def __init__(self, session_id: _Optional[str] = ..., objects: _Optional[_Iterable[_Union[SceneObject, _Mapping]]] = ..., seconds: _Optional[float] = ..., righted_object_ids: _Optional[_Iterable[int]] = ...) -> None: ...
 
+class EndSessionRequest(_message.Message):
+    __slots__ = ("session_id",)
+    SESSION_ID_FIELD_NUMBER: _ClassVar[int]
+    session_id: str
+    def __init__(self, session_id: _Optional[str] = ...) -> None: ...
+
+class EndSessionResponse(_message.Message):
+    __slots__ = ("ended",)
+    ENDED_FIELD_NUMBER: _ClassVar[int]
+    ended: bool
+    def __init__(self, ended: _Optional[bool] = ...) -> None: ...
+
 class CaptureRequest(_message.Message):
     __slots__ = ("session_id", "mode", "noise_free")
     SESSION_ID_FIELD_NUMBER: _ClassVar[int]

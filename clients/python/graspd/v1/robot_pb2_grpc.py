@@ -29,8 +29,8 @@ class RobotServiceStub:
     """A simulated Baxter (pybullet) clearing a tray of poured objects. One client drives the
     robot at a time: ResetScene opens a session, and the state-changing calls (Capture,
     ExecutePlan, a later ResetScene) must carry its session_id; another caller gets
-    FAILED_PRECONDITION until the session is idle for the lease time. GetState and Render
-    change nothing and need no session.
+    FAILED_PRECONDITION until the session is idle for the lease time, or until its driver ends
+    it with EndSession. GetState and Render change nothing and need no session.
     """
 
     def __init__(self, channel):
@@ -43,6 +43,11 @@ class RobotServiceStub:
                 '/graspd.v1.RobotService/ResetScene',
                 request_serializer=graspd_dot_v1_dot_robot__pb2.ResetSceneRequest.SerializeToString,
                 response_deserializer=graspd_dot_v1_dot_robot__pb2.ResetSceneResponse.FromString,
+                _registered_method=True)
+        self.EndSession = channel.unary_unary(
+                '/graspd.v1.RobotService/EndSession',
+                request_serializer=graspd_dot_v1_dot_robot__pb2.EndSessionRequest.SerializeToString,
+                response_deserializer=graspd_dot_v1_dot_robot__pb2.EndSessionResponse.FromString,
                 _registered_method=True)
         self.Capture = channel.unary_unary(
                 '/graspd.v1.RobotService/Capture',
@@ -70,11 +75,17 @@ class RobotServiceServicer:
     """A simulated Baxter (pybullet) clearing a tray of poured objects. One client drives the
     robot at a time: ResetScene opens a session, and the state-changing calls (Capture,
     ExecutePlan, a later ResetScene) must carry its session_id; another caller gets
-    FAILED_PRECONDITION until the session is idle for the lease time. GetState and Render
-    change nothing and need no session.
+    FAILED_PRECONDITION until the session is idle for the lease time, or until its driver ends
+    it with EndSession. GetState and Render change nothing and need no session.
     """
 
     def ResetScene(self, request, context):
+        """Missing associated documentation comment in .proto file."""
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def EndSession(self, request, context):
         """Missing associated documentation comment in .proto file."""
         context.set_code(grpc.StatusCode.UNIMPLEMENTED)
         context.set_details('Method not implemented!')
@@ -112,6 +123,11 @@ def add_RobotServiceServicer_to_server(servicer, server):
                     request_deserializer=graspd_dot_v1_dot_robot__pb2.ResetSceneRequest.FromString,
                     response_serializer=graspd_dot_v1_dot_robot__pb2.ResetSceneResponse.SerializeToString,
             ),
+            'EndSession': grpc.unary_unary_rpc_method_handler(
+                    servicer.EndSession,
+                    request_deserializer=graspd_dot_v1_dot_robot__pb2.EndSessionRequest.FromString,
+                    response_serializer=graspd_dot_v1_dot_robot__pb2.EndSessionResponse.SerializeToString,
+            ),
             'Capture': grpc.unary_unary_rpc_method_handler(
                     servicer.Capture,
                     request_deserializer=graspd_dot_v1_dot_robot__pb2.CaptureRequest.FromString,
@@ -144,8 +160,8 @@ class RobotService:
     """A simulated Baxter (pybullet) clearing a tray of poured objects. One client drives the
     robot at a time: ResetScene opens a session, and the state-changing calls (Capture,
     ExecutePlan, a later ResetScene) must carry its session_id; another caller gets
-    FAILED_PRECONDITION until the session is idle for the lease time. GetState and Render
-    change nothing and need no session.
+    FAILED_PRECONDITION until the session is idle for the lease time, or until its driver ends
+    it with EndSession. GetState and Render change nothing and need no session.
     """
 
     @staticmethod
@@ -165,6 +181,33 @@ class RobotService:
             '/graspd.v1.RobotService/ResetScene',
             graspd_dot_v1_dot_robot__pb2.ResetSceneRequest.SerializeToString,
             graspd_dot_v1_dot_robot__pb2.ResetSceneResponse.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def EndSession(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/graspd.v1.RobotService/EndSession',
+            graspd_dot_v1_dot_robot__pb2.EndSessionRequest.SerializeToString,
+            graspd_dot_v1_dot_robot__pb2.EndSessionResponse.FromString,
             options,
             channel_credentials,
             insecure,
