@@ -1,25 +1,29 @@
 """Detection benchmark: stage timings on a point-cloud file.
 
     python -m benchmarks.detection --cloud ../shared/data/real-scans/table_mug.pcd \\
-        --num-samples 500 [--channels 15|12|3|kappler] [--viewpoint X Y Z ...] --json
+        --num-samples 500 [--channels 15|12|3|kappler] [--viewpoint X Y Z ...] \\
+        [--backend auto|torch|openvino] [--precision auto|float32|bfloat16] --json
 
 Prints one JSON object: cloud sizes, candidate count and the median seconds per stage over
 --repeat runs (after one warm-up run that loads libraries and builds caches). ``classify`` is
 the LeNet's time on the candidates' images with the shipped weights for --channels (or
 --weights); null with --no-classify or when no weights exist for that representation.
+``backend``, ``precision`` and ``device`` say where the network ran, ``cpu`` the machine
+(model and instruction sets) and ``versions`` the packages: timings compare only on one
+machine. ``--backend torch --precision float32`` is the plain-torch baseline.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import sys
 
 import numpy as np
 
 from graspd.cli import add_viewpoint_argument
+from graspd.machine import benchmark_fields
 from services.detection.cloud import ViewCloud
 from services.detection.cloud_files import read_points
 from services.detection.parallel import resolve_workers
@@ -58,6 +62,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         action="store_true",
         help="score each candidate as the mean over its image and its three mirror images",
     )
+    p.add_argument("--backend", choices=("auto", "torch", "openvino"), default="auto")
+    p.add_argument("--precision", choices=("auto", "float32", "bfloat16", "int8"), default="auto")
+    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return p.parse_args(argv)
 
@@ -81,7 +88,14 @@ def main(argv: list[str] | None = None) -> int:
 
         default = DEFAULT_WEIGHTS.get(args.channels)
         if args.weights or (default is not None and default.is_file()):
-            classifier = GraspClassifier.load(args.weights, args.channels)
+            classifier = GraspClassifier.load(
+                args.weights,
+                args.channels,
+                args.precision,
+                backend=args.backend,
+                device=args.device,
+                threads=resolve_workers(args.workers),
+            )
 
     def detect():
         return run_detection(
@@ -106,13 +120,16 @@ def main(argv: list[str] | None = None) -> int:
         "seconds": seconds,
         "candidates_plus_images_s": seconds["candidates"] + seconds["images"],
         "total_runs_s": [r.seconds["total"] for r in runs],
+        "backend": classifier.backend if classifier else None,
+        "precision": classifier.precision if classifier else None,
+        "device": classifier.device if classifier else None,
         "workers": resolve_workers(args.workers),
-        "machine": f"{platform.machine()}, {resolve_workers(0)} CPUs, Python "
-        f"{platform.python_version()}",
+        **benchmark_fields(),
     }
     if args.json:
         print(json.dumps(result))
     else:
+        print(f"{result['machine']}; network: {result['backend']} {result['precision']}")
         print(
             f"{args.cloud}: {result['points_in']} points, {result['points_after_voxel']} "
             f"after voxels, {result['num_candidates']} candidates from "

@@ -20,7 +20,8 @@ import time
 from contextlib import ExitStack
 
 from graspd.client import DetectionClient, GraspdError, build_detect_request
-from graspd.processes import machine, peak_rss_bytes, percentiles, service_process
+from graspd.machine import benchmark_fields
+from graspd.processes import peak_rss_bytes, percentiles, service_process
 from services.detection.cloud_files import read_points
 
 
@@ -47,7 +48,7 @@ def run_level(address: str, req, concurrency: int, duration: float) -> dict:
     errors: dict[str, int] = {}
     lock = threading.Lock()
     with DetectionClient(address, timeout_s=120.0) as client:
-        client.detect_request(req)  # warm-up
+        model = client.detect_request(req).stats.model  # warm-up; names the backend
         t0 = time.perf_counter()
         stop_at = t0 + duration
 
@@ -76,6 +77,7 @@ def run_level(address: str, req, concurrency: int, duration: float) -> dict:
         "errors": sum(errors.values()),
         "errors_by_code": errors,
         "wall_s": wall,
+        "model": model,
     }
 
 
@@ -121,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
                 server_peak_rss_bytes=[peak_rss_bytes(x.pid) for x in reps],
             )
             result["round_robin"] = r
-    result["machine"] = machine()
+    result.update(benchmark_fields())
     if args.json:
         print(json.dumps(result))
     else:

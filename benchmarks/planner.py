@@ -19,13 +19,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import sys
 import time
 
 import numpy as np
 
+from graspd.machine import benchmark_fields
 from services.planner.ik import ArmIk, IkParams
 from services.planner.kinematics import pose_errors, tool_pose
 from services.planner.params import PlannerParams
@@ -109,8 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         "plan_stage_seconds": stages,
         "plans": len(result.plans),
         "pruned": result.pruned,
-        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python "
-        f"{platform.python_version()}",
+        **benchmark_fields(),
         # other jobs on a shared machine slow every figure above; this says how busy it was
         "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
     }

@@ -17,12 +17,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import sys
 import time
 
+from graspd.machine import benchmark_fields
 from services.robot.baxter import PAD_GAP_CLOSED, PAD_GAP_OPEN
 from services.robot.scripted import object_footprint, topdown_grasp_on
 from services.robot.sim import RobotSim
@@ -120,8 +119,7 @@ def main(argv: list[str] | None = None) -> int:
         "startup_s": startup,
         "noise": noise,
         "rounds": rounds,
-        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python "
-        f"{platform.python_version()}",
+        **benchmark_fields(),
     }
     if args.json:
         print(json.dumps(result))

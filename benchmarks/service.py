@@ -24,7 +24,8 @@ import numpy as np
 
 from graspd.cli import add_viewpoint_argument
 from graspd.client import DetectionClient, GraspdError, build_detect_request
-from graspd.processes import machine, percentiles, service_process
+from graspd.machine import benchmark_fields
+from graspd.processes import percentiles, service_process
 from services.detection.cloud_files import read_points
 
 
@@ -65,7 +66,8 @@ def load(address: str, req, n: int, concurrency: int) -> dict:
     latencies: list[float] = []
     errors: dict[str, int] = {}
     with DetectionClient(address, timeout_s=120.0) as client:
-        client.detect_request(req)  # warm-up: connection, first-call costs
+        # warm-up: connection, first-call costs; its stats name the network's backend
+        model = client.detect_request(req).stats.model
 
         def one(_: int) -> None:
             t0 = time.perf_counter()
@@ -85,6 +87,7 @@ def load(address: str, req, n: int, concurrency: int) -> dict:
         "ok": len(latencies),
         "errors": sum(errors.values()),
         "errors_by_code": errors,
+        "model": model,
     }
 
 
@@ -115,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
             r = load(address, req, args.requests, args.concurrency)
             r["overhead_pct"] = 100.0 * (r["p50_s"] / base - 1.0) if r["p50_s"] else None
             result[name] = r
-    result["machine"] = machine()
+    result.update(benchmark_fields())
     if args.json:
         print(json.dumps(result))
     else:

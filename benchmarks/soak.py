@@ -40,7 +40,8 @@ from graspd.client import (
     RobotClient,
     build_detect_request,
 )
-from graspd.processes import machine, percentiles, rss_bytes, service_process
+from graspd.machine import benchmark_fields
+from graspd.processes import percentiles, rss_bytes, service_process
 
 DEFAULT_CLOUD = Path(__file__).resolve().parents[1].parent / "shared/data/real-scans/table_mug.pcd"
 MAX_DURATION_S = 1800.0
@@ -218,7 +219,7 @@ def summarize(args, records, rss, rss_start, rss_end, wall) -> dict:
         },
         "rss_growth_pct": growth,
         "windows": windows,
-        "machine": machine(),
+        **benchmark_fields(),
     }
 
 

@@ -14,12 +14,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import time
 
 import torch
 from torch import nn
 
+from graspd.machine import benchmark_fields
 from services.detection.classifier import bf16_native
 from services.detection.lenet import LeNet
 from services.detection.parallel import available_cpus
@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
     doc = {
-        "machine": platform.processor() or platform.machine(),
+        **benchmark_fields(),
         "cpus": os.cpu_count(),
         "threads": torch.get_num_threads(),
         "batch": args.batch,

@@ -80,3 +80,34 @@ def test_benchmark_prints_one_json_object():
     for stage in ("preprocess", "normals", "candidates", "images", "total"):
         assert s[stage] > 0
     assert s["classify"] is None
+
+
+def test_benchmark_names_the_backend_the_precision_and_the_cpu():
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "benchmarks.detection",
+            "--cloud",
+            str(SCANS / "krylon.pcd"),
+            "--num-samples",
+            "20",
+            "--repeat",
+            "1",
+            "--backend",
+            "torch",
+            "--precision",
+            "float32",
+            "--json",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    )
+    doc = json.loads(out.stdout)
+    assert (doc["backend"], doc["precision"], doc["device"]) == ("torch", "float32", "cpu")
+    assert doc["cpu"]["model"] and isinstance(doc["cpu"]["isa"], list)
+    assert doc["versions"]["torch"] and doc["versions"]["python"]
+    assert doc["seconds"]["classify"] > 0

@@ -296,3 +296,38 @@ def test_label_sensitivity_reproduces_the_stored_labels(tiny_dataset, tmp_path, 
     assert pos["normals within 10 deg"] <= pos["default (stored)"] <= pos["normals within 20 deg"]
     assert 0.0 <= doc["resampling_agreement"]["0.75 mm"] <= 1.0
     assert "does not reproduce" not in capsys.readouterr().err
+
+
+def test_int8_calibration_and_a_backend_paired_against_float32_torch(tiny_dataset, tmp_path):
+    import json
+
+    from graspd.cli import main
+    from services.detection import backends
+    from services.detection.classifier import DEFAULT_WEIGHTS, sha256
+    from services.detection.training.evaluate import evaluate
+
+    out, _, _ = tiny_dataset
+    cal = tmp_path / "cal.json"
+    assert main(["calibrate", "--data", str(out), "--examples", "64", "--out", str(cal)]) == 0
+    doc = json.loads(cal.read_text())
+    assert doc["weights_sha256"] == sha256(DEFAULT_WEIGHTS["15"]) and doc["examples"] == 64
+    low, high = doc["conv2_input"]
+    assert low < 0 < high  # the first pooling's output is signed: no ReLU before it
+    if not backends.openvino_available():
+        return
+    r = evaluate(
+        None,
+        out,
+        "test",
+        "15",
+        precision="float32",
+        backend="openvino",
+        baseline_backend="torch",
+        baseline_precision="float32",
+        bootstrap=50,
+    )
+    assert (r["backend"], r["precision"]) == ("openvino", "float32")
+    b = r["baseline"]
+    assert (b["backend"], b["precision"]) == ("torch", "float32")
+    assert b["accuracy"] == pytest.approx(r["accuracy"]) and "accuracy_difference_ci95" in b
+    assert r["weights_sha256"] == doc["weights_sha256"] and r["machine"]["cpu"]["model"]

@@ -2,8 +2,8 @@
 
 Every flag can also come from the environment: GRASPD_DETECTION_HOST, _GRPC_PORT,
 _HTTP_PORT, _THREADS, _MAX_CONCURRENT, _MAX_POINTS, _MAX_MESSAGE_BYTES, _PRECISION,
-_REPRESENTATIONS, _WEIGHTS_15, _WEIGHTS_3, _WEIGHTS_15_SHA256, _WEIGHTS_3_SHA256, _TOKEN,
-_RATE_LIMIT_RPS (flags win; `--help` lists them all).
+_BACKEND, _DEVICE, _REPRESENTATIONS, _WEIGHTS_15, _WEIGHTS_3, _WEIGHTS_15_SHA256,
+_WEIGHTS_3_SHA256, _TOKEN, _RATE_LIMIT_RPS (flags win; `--help` lists them all).
 """
 
 from __future__ import annotations

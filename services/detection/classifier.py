@@ -6,6 +6,7 @@ Weights files are torch.save'd dicts: {"state_dict", "channels", "representation
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import re
 from dataclasses import dataclass, field
@@ -16,7 +17,25 @@ import torch
 
 from services.common.deadline import NO_DEADLINE, Deadline
 from services.common.errors import InvalidArgumentError
+from services.detection.backends import (
+    PRECISIONS,
+    NetRunner,
+    bf16_native,
+    make_runner,
+    resolve_backend,
+    resolve_device,
+    resolve_precision,
+)
 from services.detection.lenet import LeNet
+
+__all__ = [
+    "DEFAULT_WEIGHTS",
+    "PRECISIONS",
+    "GraspClassifier",
+    "WeightsIntegrityError",
+    "bf16_native",
+    "resolve_precision",
+]
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 DEFAULT_WEIGHTS = {"15": MODELS_DIR / "lenet_15.pt", "3": MODELS_DIR / "lenet_3.pt"}
@@ -56,35 +75,35 @@ def verify_weights(path: Path, expected_sha256: str | None = None) -> str:
     return digest
 
 
-PRECISIONS = {"float32": torch.float32, "bfloat16": torch.bfloat16}
-
-
-def bf16_native() -> bool:
-    """Whether oneDNN runs bfloat16 convolutions natively on this CPU."""
-    try:
-        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
-    except (AttributeError, RuntimeError):
-        return False
-
-
-def resolve_precision(precision: str) -> str:
-    """A name from PRECISIONS; "auto" is bfloat16 where the CPU computes it natively."""
-    if precision == "auto":
-        return "bfloat16" if bf16_native() else "float32"
-    if precision not in PRECISIONS:
-        raise InvalidArgumentError(
-            "precision", f"must be auto or one of {list(PRECISIONS)}, got {precision!r}"
-        )
-    return precision
-
-
 @dataclass
 class GraspClassifier:
-    net: LeNet
+    net: LeNet  # float32 on the CPU: the weights as loaded (training and reflection use it)
     representation: str
     meta: dict = field(default_factory=dict)
     batch_size: int = 128  # 128 fits the caches: 25% faster than 256 here, 512 is 3x slower
-    precision: str = "float32"  # the dtype the network runs in: float32 | bfloat16
+    runner: NetRunner | None = None  # where the network runs (backends.py); None: torch here
+
+    def __post_init__(self) -> None:
+        if self.runner is None:
+            self.runner = make_runner(self.net, "torch", "float32")
+
+    @property
+    def precision(self) -> str:
+        """The dtype the network runs in: float32 | bfloat16."""
+        return self.runner.precision
+
+    @property
+    def backend(self) -> str:
+        return self.runner.backend
+
+    @property
+    def device(self) -> str:
+        return self.runner.device
+
+    @property
+    def description(self) -> str:
+        """backend, precision and device as stats.model and the records name them."""
+        return f"{self.backend} {self.precision} {self.device}"
 
     @classmethod
     def load(
@@ -93,12 +112,18 @@ class GraspClassifier:
         representation: str = "15",
         precision: str = "auto",
         expected_sha256: str | None = None,
+        backend: str = "auto",
+        device: str = "cpu",
+        threads: int = 0,
     ) -> GraspClassifier:
         """Weights from ``path`` (or the shipped default for ``representation``).
 
-        ``precision`` "auto" runs in bfloat16 where the CPU computes it natively (AVX512-BF16 or
-        AMX: 1.8x faster here, scores within 0.004 of float32 and the same recall at 99%
-        precision, docs/results.md) and in float32 elsewhere."""
+        ``backend`` and ``precision`` "auto" (backends.resolve_backend): torch in bfloat16 where
+        the CPU computes it natively (AMX or AVX512-BF16; scores within 0.004 of float32 and
+        the same recall at 99% precision, docs/results.md), else OpenVINO (int8 where the
+        weights have a calibration file beside them, float32 otherwise) where it is
+        installed, else torch in float32. ``device`` "auto" is CUDA where torch sees a GPU
+        (torch only)."""
         p = Path(path) if path else DEFAULT_WEIGHTS.get(representation)
         if p is None or not p.is_file():
             raise InvalidArgumentError(
@@ -112,15 +137,21 @@ class GraspClassifier:
         doc = torch.load(p, map_location="cpu", weights_only=True)
         net = LeNet(doc["channels"], doc.get("size", 60))
         net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
-        # channels-last lets oneDNN pick its fast convolution kernels: 2.1x on this CPU,
-        # bit-identical scores (docs/results.md, "Inference precision").
-        net.eval().to(memory_format=torch.channels_last)
-        precision = resolve_precision(precision)
-        net.to(PRECISIONS[precision])
-        meta = {**doc.get("meta", {}), "sha256": digest}
-        return cls(net, doc["representation"], meta, precision=precision)
+        net.eval()
+        device = resolve_device(device)
+        if device != "cpu" and backend == "auto":
+            backend = "torch"
+        from services.detection.training.calibrate import calibration_path, load_int8_ranges
 
-    @torch.inference_mode()
+        backend, precision = resolve_backend(
+            backend, precision, int8_calibrated=calibration_path(p).is_file()
+        )
+        ranges = load_int8_ranges(p, digest) if precision == "int8" else None
+        # The runner gets its own copy: torch's runner converts it to its dtype and device.
+        runner = make_runner(copy.deepcopy(net), backend, precision, device, threads, ranges)
+        meta = {**doc.get("meta", {}), "sha256": digest}
+        return cls(net, doc["representation"], meta, runner=runner)
+
     def score(
         self, images: np.ndarray, deadline: Deadline = NO_DEADLINE, mirror_average: bool = False
     ) -> np.ndarray:
@@ -128,34 +159,39 @@ class GraspClassifier:
 
         ``mirror_average``: the mean of the probabilities of the image and of its reflections
         along the binormal, the hand axis and both (training/mirror.py: the same grasp in a
-        mirrored world, so the same label), at 4x the cost. Shipped 15-channel net, held-out
-        views: accuracy 85.7% -> 86.6%, recall at 99% precision 18.5% -> 28.1%
-        (docs/results.md)."""
+        mirrored world, so the same label), at 4x the cost (docs/results.md, section 15)."""
         if images.ndim != 4 or images.shape[1] != self.net.channels:
             raise InvalidArgumentError(
                 "images",
                 f"expected (N, {self.net.channels}, {self.net.size}, {self.net.size}),"
                 f" got {images.shape}",
             )
-        self.net.eval()
         if mirror_average:
             from services.detection.training.mirror import mirror_images
         out = np.empty(len(images), dtype=np.float64)
         for lo in range(0, len(images), self.batch_size):
             deadline.check("classification")
-            batch = torch.from_numpy(np.ascontiguousarray(images[lo : lo + self.batch_size]))
+            batch = np.ascontiguousarray(images[lo : lo + self.batch_size])
             views = [batch]
             if mirror_average:
-                binormal = mirror_images(batch, self.representation, 1)
+                t = torch.from_numpy(batch)
+                binormal = mirror_images(t, self.representation, 1)
                 views += [
-                    binormal,
-                    mirror_images(batch, self.representation, 2),
-                    mirror_images(binormal, self.representation, 2),
+                    v.numpy()
+                    for v in (
+                        binormal,
+                        mirror_images(t, self.representation, 2),
+                        mirror_images(binormal, self.representation, 2),
+                    )
                 ]
             p = np.zeros(len(batch))
             for view in views:
-                x = view.to(PRECISIONS[self.precision]).div_(255.0)
-                logits = self.net(x.contiguous(memory_format=torch.channels_last)).float()
-                p += torch.softmax(logits, dim=1)[:, 1].numpy()
+                p += probabilities(self.runner.logits(view))
             out[lo : lo + len(batch)] = p / len(views)
         return out
+
+
+def probabilities(logits: np.ndarray) -> np.ndarray:
+    """The positive class's softmax probability from (N, 2) float32 logits, as torch computes
+    it (in float32), so every backend's scores go through the same arithmetic."""
+    return torch.softmax(torch.from_numpy(np.ascontiguousarray(logits)), dim=1)[:, 1].numpy()

@@ -65,6 +65,8 @@ class DetectorConfig:
         default_factory=dict
     )  # representation -> file (default: shipped)
     precision: str = "auto"
+    backend: str = "auto"  # auto | torch | openvino (backends.resolve_backend)
+    device: str = "auto"  # auto | cpu | cuda (auto: cuda where torch sees a GPU)
     # representation -> expected sha256 of a custom weights file (shipped ones: the model card)
     weights_sha256: dict[str, str] = field(default_factory=dict)
 
@@ -83,12 +85,15 @@ class Detector:
         for rep in self.config.representations:
             path = self.config.weights.get(rep) or DEFAULT_WEIGHTS.get(rep)
             expected = self.config.weights_sha256.get(rep)
-            clf = GraspClassifier.load(path, rep, self.config.precision, expected)
-            # One forward pass so the first request does not pay for oneDNN's kernel set-up.
+            c = self.config
+            clf = GraspClassifier.load(
+                path, rep, c.precision, expected, c.backend, c.device, self.threads
+            )
+            # One forward pass so the first request does not pay for the kernels' set-up.
             clf.score(np.zeros((2, clf.net.channels, clf.net.size, clf.net.size), np.uint8))
             self.classifiers[rep] = clf
             self.model_ids[rep] = (
-                f"{rep}-channel LeNet {clf.precision} sha256:{clf.meta['sha256'][:16]}"
+                f"{rep}-channel LeNet {clf.description} sha256:{clf.meta['sha256'][:16]}"
             )
 
     def detect(self, req: DetectRequest, deadline: Deadline = NO_DEADLINE) -> DetectResult:

@@ -18,6 +18,8 @@ class DetectionSettings(ServerSettings):
     max_concurrent: int = 1  # detections running at once; the rest wait (see detector.py)
     max_points: int = 2_000_000
     precision: str = "auto"  # auto | float32 | bfloat16
+    backend: str = "auto"  # auto | torch | openvino (services/detection/backends.py)
+    device: str = "auto"  # auto | cpu | cuda
     representations: str = "15,3"
     weights_15: str | None = None  # default: the shipped model
     weights_3: str | None = None
@@ -37,6 +39,8 @@ def build_server(settings: DetectionSettings) -> ServiceServer:
             representations=reps,
             weights=weights,
             precision=settings.precision,
+            backend=settings.backend,
+            device=settings.device,
             weights_sha256={
                 rep: h
                 for rep, h in (("15", settings.weights_15_sha256), ("3", settings.weights_3_sha256))

@@ -183,10 +183,32 @@ def detect_scan(args: argparse.Namespace):
         from services.detection.detector import Detector, DetectorConfig
         from services.detection.wire import decode_request, encode_result
 
-        detector = Detector(DetectorConfig(representations=(args.channels,)))
+        detector = Detector(
+            DetectorConfig(
+                representations=(args.channels,), backend=args.backend, device=args.device
+            )
+        )
         detector.load()
         resp = encode_result(detector.detect(decode_request(req, max_points=len(points))))
     return points, viewpoints, GraspSet.from_response(resp), resp.stats
+
+
+def add_backend_arguments(p: argparse.ArgumentParser, note: str = "") -> None:
+    """--backend and --device, as the detection service's flags of the same names."""
+    suffix = f"; {note}" if note else ""
+    p.add_argument(
+        "--backend",
+        choices=("auto", "torch", "openvino"),
+        default="auto",
+        help="where the network runs (auto: torch in bfloat16 where the CPU has it natively, "
+        f"else openvino where installed, else torch; env GRASPD_DETECTION_BACKEND){suffix}",
+    )
+    p.add_argument(
+        "--device",
+        choices=("auto", "cpu", "cuda"),
+        default="auto",
+        help=f"auto: cuda where torch sees a GPU (torch backend){suffix}",
+    )
 
 
 def cmd_detect(args: argparse.Namespace) -> int:
@@ -507,6 +529,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         checkpoint_every=args.checkpoint_every,
         mirror=args.mirror,
         precision=args.precision,
+        device=args.device,
     )
     meta = train(data, args.out, args.channels, solver, test, args.init, progress=not args.quiet)
     last = meta["curve"][-1] if meta["curve"] else {}
@@ -523,6 +546,14 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from services.detection.training.calibrate import calibrate_int8
+
+    doc = calibrate_int8(args.weights, args.data, args.channels, args.examples, args.seed, args.out)
+    print(json.dumps(doc, indent=1))
+    return 0
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from services.detection.training.evaluate import evaluate
 
@@ -535,6 +566,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         precision=args.precision,
         mirror_average=args.mirror_average,
         baseline_weights=args.baseline,
+        backend=args.backend,
+        device=args.device,
+        baseline_backend=args.baseline_backend,
+        baseline_precision=args.baseline_precision,
         bootstrap=args.bootstrap,
         views=args.views,
         baseline_one_pass=args.baseline_one_pass,
@@ -713,6 +748,7 @@ def build_parser() -> argparse.ArgumentParser:
     det.add_argument("--max-grasps", type=int, default=0, help="0: all")
     det.add_argument("--cluster", action="store_true", help="GPD's grasp clustering")
     det.add_argument("--mirror-average", action="store_true", help=MIRROR_AVERAGE_HELP)
+    add_backend_arguments(det, "in-process only; a server has its own")
     det.add_argument("--top", type=int, default=10, help="grasps printed and drawn")
     det.add_argument("--json", metavar="OUT.json", help="write the grasps, best first")
     det.add_argument("--png", metavar="OUT.png", help="draw the cloud and the best grasps")
@@ -790,6 +826,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="products in bfloat16 autocast (auto: where the CPU has it natively; "
         "weights stay float32)",
     )
+    tr.add_argument(
+        "--device",
+        choices=("auto", "cpu", "cuda"),
+        default="auto",
+        help="where to train (auto: cuda where torch sees a GPU)",
+    )
     tr.add_argument("--views", type=_view_range, help=VIEWS_HELP)
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(fn=cmd_train)
@@ -807,9 +849,10 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--views", type=_view_range, help=VIEWS_HELP)
     ev.add_argument(
         "--precision",
-        choices=("auto", "float32", "bfloat16"),
+        choices=("auto", "float32", "bfloat16", "int8"),
         default="auto",
-        help="the dtype the network runs in (auto: bfloat16 where the CPU has it natively)",
+        help="the dtype the network runs in (auto: bfloat16 where the CPU has it natively; "
+        "int8: openvino with the weights' calibration file)",
     )
     ev.add_argument(
         "--mirror-average",
@@ -818,6 +861,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument(
         "--baseline", help="another weights file scored on the same examples (paired differences)"
+    )
+    add_backend_arguments(ev)
+    ev.add_argument(
+        "--baseline-backend",
+        choices=("torch", "openvino"),
+        help="score the baseline (default: the same weights) on this backend: a backend "
+        "paired against another on the same examples",
+    )
+    ev.add_argument(
+        "--baseline-precision",
+        choices=("float32", "bfloat16", "int8"),
+        help="score the baseline (default: the same weights) in this precision",
     )
     ev.add_argument(
         "--baseline-one-pass",
@@ -833,6 +888,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--json", action="store_true")
     ev.set_defaults(fn=cmd_evaluate)
+
+    cal = sub.add_parser(
+        "calibrate", help="the int8 network's calibration file, from training images"
+    )
+    cal.add_argument("--weights", help="weights file (default: the shipped model)")
+    cal.add_argument("--data", required=True, help="dataset folder (its train split is used)")
+    cal.add_argument("--channels", choices=("15", "3"), default="15")
+    cal.add_argument("--examples", type=int, default=4096)
+    cal.add_argument("--seed", type=int, default=0)
+    cal.add_argument("--out", help="default: <weights>.int8.json beside the weights")
+    cal.set_defaults(fn=cmd_calibrate)
     return p
 
 

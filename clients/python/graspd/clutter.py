@@ -30,13 +30,14 @@ import json
 import logging
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
 from graspd.client import DetectionClient, PlannerClient, RobotClient
 from graspd.clutter_stats import rate_intervals, round_key, round_totals
+from graspd.machine import machine_record
 from graspd.v1 import detection_pb2, planning_pb2, robot_pb2
 from services.common.errors import InvalidArgumentError
 from services.common.files import write_atomic
@@ -210,6 +211,7 @@ class ClutterRunner:
         self.robot = RobotClient(c.robot, timeout_s=c.timeout_s, token=c.robot_token)
         self.first_capture: robot_pb2.CaptureResponse | None = None
         self._robot_interrupted = False
+        self._manifest_entry: dict | None = None
         # The robot session survives a runner restart: a killed runner's successor continues
         # it instead of waiting for its lease to run out.
         self.session_path = self.out / "robot_session.json"
@@ -273,9 +275,39 @@ class ClutterRunner:
             if r["type"] == "round"
         }
 
+    def write_manifest(self, detection_model: str | None = None) -> dict:
+        """Add this invocation to manifest.json: the configuration, the commit, the machine
+        (CPU model and instruction sets, package versions) and, once the first detection has
+        answered, the detection service's model (weights sha256, backend, precision). A run
+        resumed elsewhere appends its own entry: its figures came from more than one machine."""
+        path = self.out / "manifest.json"
+        doc = json.loads(path.read_text()) if path.is_file() else {"invocations": []}
+        if self._manifest_entry is None:
+            self._manifest_entry = {
+                "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                "config": self._config_record(),
+                **machine_record(),
+                "detection_model": None,
+            }
+            doc["invocations"].append(self._manifest_entry)
+        else:
+            doc["invocations"][-1] = self._manifest_entry
+        if detection_model is not None:
+            self._manifest_entry["detection_model"] = detection_model
+            doc["invocations"][-1] = self._manifest_entry
+        write_atomic(path, json.dumps(doc, indent=1))
+        return doc
+
+    def _config_record(self) -> dict:
+        doc = json.loads(json.dumps(asdict(self.config), default=str))
+        if doc.get("robot_token"):
+            doc["robot_token"] = "(set, not recorded)"  # a secret has no place in a record
+        return doc
+
     def run(self) -> dict:
         """Run the rounds not finished yet; return the summary of everything recorded."""
         self.out.mkdir(parents=True, exist_ok=True)
+        self.write_manifest()
         done = self.finished_rounds()
         for index in range(self.config.rounds):
             if (self.config.scenario, index) in done:
@@ -410,6 +442,8 @@ class ClutterRunner:
         t = time.perf_counter()
         det = self._retry("detection", self.detection.detect_request, req)
         secs["detection"] = time.perf_counter() - t
+        if self._manifest_entry is not None and self._manifest_entry["detection_model"] is None:
+            self.write_manifest(det.stats.model)
         t = time.perf_counter()
         plans = self._retry(
             "planner",

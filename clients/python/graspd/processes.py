@@ -21,18 +21,10 @@ ROOT = Path(__file__).resolve().parents[3]  # the repository (services/ lives th
 
 
 def machine() -> str:
-    cpu = ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip() + ", "
-                break
-    except OSError:
-        pass
-    return (
-        f"{cpu}{platform.machine()}, {len(os.sched_getaffinity(0))} CPUs, "
-        f"Python {platform.python_version()}"
-    )
+    """The benchmarks' machine line: CPU model and instruction sets, CPUs, Python."""
+    from graspd.machine import cpu_line
+
+    return f"{cpu_line()}, {platform.machine()}, Python {platform.python_version()}"
 
 
 def percentiles(seconds: list[float]) -> dict[str, float | None]:

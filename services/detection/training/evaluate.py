@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from graspd.machine import machine_record
 from services.common.errors import InvalidArgumentError
-from services.detection.classifier import GraspClassifier
+from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier
 from services.detection.training.dataset import load_split, view_range_text
 from services.detection.training.metrics import cluster_bootstrap, summary
 
@@ -25,27 +26,49 @@ def evaluate(
     bootstrap: int = 1000,
     views: range | None = None,
     baseline_one_pass: bool = False,
+    backend: str = "auto",
+    baseline_backend: str | None = None,
+    device: str = "cpu",
+    baseline_precision: str | None = None,
 ) -> dict:
     """Metrics of one net on a split, with 95% intervals from resampling the views (``bootstrap``
     resamples, 0: none); with ``baseline_weights``, also that net's metrics on the same
     examples and the paired differences. The baseline is scored as the net is (mirror averaged
     or not) unless ``baseline_one_pass``, which pairs mirror averaging against one pass, the
-    same weights as baseline giving the effect of the averaging alone."""
+    same weights as baseline giving the effect of the averaging alone.
+
+    ``backend`` / ``device``: where the net runs (backends.py). ``baseline_backend`` and
+    ``baseline_precision`` run the baseline (by default the same weights as the net) on
+    another backend or in another precision, so that a backend is paired against float32
+    torch on the same weights and examples."""
     if isinstance(bootstrap, bool) or not isinstance(bootstrap, int) or bootstrap < 0:
         raise InvalidArgumentError("bootstrap", f"must be an integer >= 0, got {bootstrap!r}")
-    clf = GraspClassifier.load(weights, representation, precision, expected_sha256)
+    clf = GraspClassifier.load(
+        weights, representation, precision, expected_sha256, backend=backend, device=device
+    )
     data = load_split(data_dir, split, clf.representation, objects, views)
     scores = clf.score(data.images, mirror_average=mirror_average)
     result = summary(scores, data.labels)
     base_scores = None
+    paired = baseline_backend is not None or baseline_precision is not None
+    if baseline_weights is None and paired:
+        baseline_weights = weights or DEFAULT_WEIGHTS[clf.representation]
     if baseline_weights is not None:
-        base = GraspClassifier.load(baseline_weights, clf.representation, precision)
+        base = GraspClassifier.load(
+            baseline_weights,
+            clf.representation,
+            baseline_precision or precision,
+            backend=baseline_backend or backend,
+            device=device,
+        )
         base_mirror = mirror_average and not baseline_one_pass
         base_scores = base.score(data.images, mirror_average=base_mirror)
         b = summary(base_scores, data.labels, points=0)
         result["baseline"] = {
             "weights": str(baseline_weights),
             "mirror_average": base_mirror,
+            "backend": base.backend,
+            "precision": base.precision,
             **{k: b[k] for k in ("accuracy", "rahp_99")},
         }
     if bootstrap:
@@ -68,8 +91,13 @@ def evaluate(
         "views": None if views is None else view_range_text(views),
         "representation": clf.representation,
         "precision": clf.precision,
+        "backend": clf.backend,
+        "device": clf.device,
         "mirror_average": mirror_average,
         **result,
         "by_category": per_category,
         "objects": len(np.unique(data.objects)),
+        "weights_sha256": clf.meta["sha256"],
+        # The record's manifest: what ran, on what, at which commit.
+        "machine": machine_record(),
     }

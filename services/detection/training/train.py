@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from services.detection.backends import TorchRunner, resolve_device
 from services.detection.classifier import GraspClassifier, resolve_precision
 from services.detection.lenet import LeNet
 from services.detection.parallel import available_cpus
@@ -53,6 +54,8 @@ class SolverParams:
     mirror: bool = False
     # "auto" | "float32" | "bfloat16": the dtype of the forward and backward products.
     precision: str = "auto"
+    # "cpu" | "cuda" | "auto" (cuda where torch sees a GPU). Batches move in one transfer.
+    device: str = "cpu"
 
 
 @dataclass
@@ -72,14 +75,14 @@ def forward_loss(
     net: LeNet, x: torch.Tensor, labels: torch.Tensor, loss_fn: nn.Module, bf16: bool
 ) -> torch.Tensor:
     """The batch's loss, its products under bfloat16 autocast when ``bf16``; float32 loss."""
-    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+    with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=bf16):
         logits = net(x)
     return loss_fn(logits.float(), labels)
 
 
-def scores_of(net: LeNet, images: np.ndarray) -> np.ndarray:
+def scores_of(net: LeNet, images: np.ndarray, device: str = "cpu") -> np.ndarray:
     """Grasp probabilities from the network being trained (back in training mode after)."""
-    scores = GraspClassifier(net, "").score(images)
+    scores = GraspClassifier(net, "", runner=TorchRunner(net, "float32", device)).score(images)
     net.train()
     return scores
 
@@ -97,7 +100,14 @@ def train(
     from tqdm import tqdm
 
     solver = solver or SolverParams()
-    precision = resolve_precision(solver.precision)
+    device = resolve_device(solver.device)
+    # bfloat16 autocast only where it is native: oneDNN's on a CPU; on a GPU float32 is fast
+    # enough for a LeNet and keeps one arithmetic for every GPU.
+    precision = (
+        resolve_precision(solver.precision)
+        if device == "cpu" or solver.precision != "auto"
+        else "float32"
+    )
     torch.set_num_threads(available_cpus())
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -108,7 +118,7 @@ def train(
         doc = torch.load(init_weights, map_location="cpu", weights_only=False)
         net.load_state_dict({k: v.float() for k, v in doc["state_dict"].items()})
     # Same arithmetic as the default layout, 1.5x faster in oneDNN's convolutions on this CPU.
-    net = net.to(memory_format=torch.channels_last)
+    net = net.to(device, memory_format=torch.channels_last)
     opt = torch.optim.SGD(
         net.parameters(),
         lr=solver.base_lr,
@@ -138,7 +148,7 @@ def train(
             )
         )
     loss_fn = nn.CrossEntropyLoss()
-    labels = torch.from_numpy(data.labels)
+    labels = torch.from_numpy(data.labels).to(device)
     bar = tqdm(
         total=solver.iterations,
         initial=state.iteration,
@@ -157,7 +167,7 @@ def train(
         x = torch.from_numpy(data.images[idx])
         if solver.mirror:
             x = random_mirrors(x, representation, mirror_rng)
-        x = x.contiguous(memory_format=torch.channels_last)
+        x = x.to(device, non_blocking=True).contiguous(memory_format=torch.channels_last)
         lr = solver.base_lr * (1 + solver.gamma * state.iteration) ** -solver.power
         for g in opt.param_groups:
             g["lr"] = lr
@@ -177,7 +187,7 @@ def train(
             point = {"iteration": state.iteration, "train_loss": float(np.mean(running))}
             running = []
             if eval_idx is not None:
-                s = scores_of(net, test.images[eval_idx])
+                s = scores_of(net, test.images[eval_idx], device)
                 m = summary(s, test.labels[eval_idx])
                 point.update(test_accuracy=m["accuracy"], test_rahp_99=m["rahp_99"])
             state.curve.append(point)
@@ -208,9 +218,10 @@ def train(
         "train_seconds": round(state.seconds, 1),
         "init_weights": str(init_weights) if init_weights else None,
         "precision": precision,
+        "device": device,
     }
     # 7 MB instead of 14; contiguous, so that the file does not depend on the training layout.
-    half = {k: v.contiguous().half() for k, v in net.state_dict().items()}
+    half = {k: v.detach().cpu().contiguous().half() for k, v in net.state_dict().items()}
     _save_atomic(
         {
             "state_dict": half,
