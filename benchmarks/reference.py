@@ -4,16 +4,16 @@
         --cloud ../shared/data/real-scans/table_mug.pcd --num-samples 500 [--threads 2] \\
         [--repeat 3] [--json]
 
-``--gpd`` is the user's own checkout of atenpas/gpd with ``build/gpd_detect_grasps`` built in
-it (its README: cmake and make; nothing of it is part of graspd). Its ``cfg/eigen_params.cfg``
-is copied to a temporary file with the sample count, the thread count and the weights folder
-set and every plot switched off, and the binary runs on the cloud ``--repeat`` times. Its
-stages are parsed from what it prints (normals, candidates, images, classification, total);
-"whole" is normals plus its detection total, which is what graspd's total covers too (voxels,
-normals, candidates, images, classification). The reference's checkout may lack
-``models/lenet/15channels/params/ip1_weights.bin`` (a large file): then a seeded random file
-of the right size stands in, which times the classifier exactly as the real one would but
-makes its scores meaningless (the JSON says so).
+``--gpd`` is the user's own checkout of atenpas/gpd with ``build/detect_grasps`` built in it
+(its README: cmake, then ``make gpd_detect_grasps``; nothing of it is part of graspd). Its
+``cfg/eigen_params.cfg`` is copied to a temporary file with the sample count, the thread
+count and the weights folder set and every plot switched off, and the binary runs on the
+cloud ``--repeat`` times. Its stages are parsed from what it prints (normals, candidates,
+images, classification, total); "whole" is normals plus its detection total, which is what
+graspd's total covers too (voxels, normals, candidates, images, classification). The
+reference's checkout may lack ``models/lenet/15channels/params/ip1_weights.bin`` (a large
+file): then a seeded random file of the right size stands in, which times the classifier
+exactly as the real one would but makes its scores meaningless (the JSON says so).
 
 The two make different numbers of candidates from the same samples, so per-candidate
 seconds are printed beside the stage seconds. Medians over the repeats; figures are the
@@ -93,9 +93,11 @@ def parse_reference(output: str) -> dict[str, float]:
 
 
 def run_reference(gpd: Path, cloud: Path, num_samples: int, threads: int, repeat: int) -> dict:
-    binary = gpd / "build" / "gpd_detect_grasps"
-    if not binary.is_file():
-        raise SystemExit(f"no {binary}: build the reference first (its README: cmake, make)")
+    # make's target gpd_detect_grasps writes build/detect_grasps (its OUTPUT_NAME)
+    found = [gpd / "build" / n for n in ("detect_grasps", "gpd_detect_grasps")]
+    binary = next((b for b in found if b.is_file()), None)
+    if binary is None:
+        raise SystemExit(f"no {found[0]}: build the reference first (its README: cmake, make)")
     with tempfile.TemporaryDirectory() as tmp:
         params, stand_in = weights_dir(gpd, Path(tmp))
         cfg = Path(tmp) / "params.cfg"

@@ -104,6 +104,7 @@ class NetRunner(Protocol):
     backend: str
     precision: str
     device: str
+    batch_size: int  # images per call that run fastest
 
     def logits(self, images: np.ndarray) -> np.ndarray:
         """(N, 2) float32 logits for (N, C, size, size) uint8 images."""
@@ -130,6 +131,9 @@ class TorchRunner:
     precision: str = "float32"
     device: str = "cpu"
     backend: str = field(default="torch", init=False)
+    # Images per call: 128 fits oneDNN's caches (25% faster than 256, 512 is 3x slower on
+    # an AMX machine; 64-256 within 10% of each other on AVX2).
+    batch_size: int = field(default=128, init=False)
 
     def __post_init__(self) -> None:
         self.net.eval().to(self.device, memory_format=torch.channels_last)
@@ -161,6 +165,9 @@ class OpenVinoRunner:
     backend: str = field(default="openvino", init=False)
     precision: str = field(default="float32", init=False)
     device: str = field(default="cpu", init=False)
+    # Larger calls amortize the plugin's per-call cost: int8 takes 0.49 s for 911 images in
+    # calls of 64, 0.37 s in 128 and 0.33 s in 512 (AVX2, 2 threads).
+    batch_size: int = field(default=512, init=False)
 
     def __post_init__(self) -> None:
         import openvino as ov

@@ -80,12 +80,14 @@ class GraspClassifier:
     net: LeNet  # float32 on the CPU: the weights as loaded (training and reflection use it)
     representation: str
     meta: dict = field(default_factory=dict)
-    batch_size: int = 128  # 128 fits the caches: 25% faster than 256 here, 512 is 3x slower
+    batch_size: int | None = None  # images per call; None: the runner's fastest
     runner: NetRunner | None = None  # where the network runs (backends.py); None: torch here
 
     def __post_init__(self) -> None:
         if self.runner is None:
             self.runner = make_runner(self.net, "torch", "float32")
+        if self.batch_size is None:
+            self.batch_size = self.runner.batch_size
 
     @property
     def precision(self) -> str:

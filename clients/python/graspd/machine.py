@@ -97,7 +97,12 @@ def machine_record() -> dict:
 
 def benchmark_fields() -> dict:
     """The fields every benchmark's JSON carries about its machine: "machine" (one line),
-    "cpu" (cpu_info) and "versions"."""
+    "cpu" (cpu_info), "versions" and the "commit" it ran at."""
     from graspd.processes import machine
 
-    return {"machine": machine(), "cpu": cpu_info(), "versions": versions()}
+    return {
+        "machine": machine(),
+        "cpu": cpu_info(),
+        "versions": versions(),
+        "commit": git_commit(),
+    }
