@@ -4,8 +4,11 @@
 # everything is present.
 set -euo pipefail
 missing=()
-ldconfig -p | grep -q 'libusb-1.0.so.0' || missing+=(libusb-1.0-0)
-ldconfig -p | grep -q 'libgomp.so.1' || missing+=(libgomp1)
+# grep without -q: with pipefail, -q's early exit kills ldconfig with SIGPIPE and a library
+# that is there reads as missing (and apt ran on every make).
+libs=$(ldconfig -p)
+grep 'libusb-1.0.so.0' <<<"$libs" >/dev/null || missing+=(libusb-1.0-0)
+grep 'libgomp.so.1' <<<"$libs" >/dev/null || missing+=(libgomp1)
 command -v node >/dev/null || missing+=(nodejs)
 command -v npm >/dev/null || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then

@@ -151,3 +151,16 @@ def test_the_detector_reports_where_its_network_runs():
     det = Detector(DetectorConfig(representations=("15",), backend="torch", precision="float32"))
     det.load()
     assert det.model_ids["15"].startswith("15-channel LeNet torch float32 cpu sha256:")
+
+
+@pytest.mark.skipif(not backends.openvino_available(), reason="openvino is not installed")
+def test_openvino_serves_concurrent_callers(images):
+    from concurrent.futures import ThreadPoolExecutor
+
+    clf = GraspClassifier.load(None, "15", "float32", backend="openvino")
+    parts = [images[i::4] for i in range(4)]
+    serial = [clf.score(p) for p in parts]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(clf.score, parts * 2))
+    for a, b in zip(serial * 2, together, strict=True):
+        assert np.array_equal(a, b)

@@ -24,6 +24,7 @@ views and on held-out objects (``graspd evaluate --backend B --precision P
 from __future__ import annotations
 
 import os
+import threading
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -178,6 +179,7 @@ class OpenVinoRunner:
         if self.threads > 0:
             config["INFERENCE_NUM_THREADS"] = int(self.threads)
         self.compiled = ov.Core().compile_model(self._graph(), "CPU", config)
+        self._local = threading.local()
 
     def _graph(self):
         import openvino as ov
@@ -224,8 +226,13 @@ class OpenVinoRunner:
         return ov.Model([h], [x], "lenet")
 
     def logits(self, images: np.ndarray) -> np.ndarray:
+        # One infer request per thread: a compiled model's own request serves one call at a
+        # time ("Infer Request is busy" under concurrent detections).
+        request = getattr(self._local, "request", None)
+        if request is None:
+            request = self._local.request = self.compiled.create_infer_request()
         x = np.ascontiguousarray(images, dtype=np.uint8)
-        return np.asarray(self.compiled(x)[0], dtype=np.float32)
+        return np.array(request.infer([x])[0], dtype=np.float32)
 
 
 def make_runner(
