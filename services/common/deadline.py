@@ -19,6 +19,13 @@ class Deadline:
     def after(cls, seconds: float | None) -> Deadline:
         return cls(None if seconds is None else time.monotonic() + max(0.0, float(seconds)))
 
+    def capped(self, seconds: float | None) -> Deadline:
+        """This deadline or ``seconds`` from now, whichever comes first (None: no cap)."""
+        if seconds is None or seconds <= 0:
+            return self
+        cap = time.monotonic() + float(seconds)
+        return Deadline(cap if self.expires_at is None else min(self.expires_at, cap))
+
     def remaining(self) -> float | None:
         return None if self.expires_at is None else self.expires_at - time.monotonic()
 

@@ -42,6 +42,7 @@ from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 from grpc_status import rpc_status
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
+from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from services.common.deadline import Deadline
@@ -82,6 +83,12 @@ class ServerSettings(BaseSettings):
     token: str | None = None
     # Requests per second over all callers (token bucket, burst = 2 s worth); 0: unlimited.
     rate_limit_rps: float = 0.0
+    # The longest any call may run: a call with no deadline, or a later one, gets this one
+    # (DEADLINE_EXCEEDED when it passes), so no call runs unbounded.
+    max_request_s: float = Field(default=300.0, gt=0.0)
+    # Working memory one call may use above the idle process (models loaded); a core that
+    # cannot stay under it answers RESOURCE_EXHAUSTED naming the field that made it too big.
+    max_request_memory_mb: float = Field(default=2048.0, gt=0.0)
 
 
 @dataclass(frozen=True)
@@ -317,6 +324,7 @@ class ServiceServer:
         if self._stopping.is_set():
             raise UnavailableError(f"{self.service.short_name} is shutting down")
         request = _parse(method.request_cls, body, json_body)
+        deadline = deadline.capped(self.settings.max_request_s)
         with self._in_flight_lock:
             self._in_flight += 1
         try:

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from graspd.v1 import detection_pb2
 from services.common.deadline import Deadline
+from services.common.errors import ResourceExhaustedError
 from services.common.server import Method, ServiceDef
-from services.detection.detector import Detector
+from services.detection.detector import RESPONSE_BYTES_PER_GRASP, Detector
 from services.detection.wire import decode_request, encode_result
 
 FULL_NAME = detection_pb2.DESCRIPTOR.services_by_name["DetectionService"].full_name
@@ -26,9 +27,21 @@ def detection_service(detector: Detector, max_points: int) -> ServiceDef:
             decode_request(r, max_points, prefix=f"requests[{i}]")
             for i, r in enumerate(msg.requests)
         ]
-        return detection_pb2.BatchDetectGraspsResponse(
-            responses=[encode_result(detector.detect(r, deadline)) for r in reqs]
-        )
+        responses, total = [], 0
+        limit = detector.config.max_response_bytes
+        for i, r in enumerate(reqs):
+            try:
+                responses.append(encode_result(detector.detect(r, deadline)))
+            except ResourceExhaustedError as exc:  # name the item that was too big
+                raise ResourceExhaustedError(f"requests[{i}].{exc.field}", exc.problem) from None
+            total += len(responses[-1].grasps)
+            if limit and total * RESPONSE_BYTES_PER_GRASP > limit:
+                raise ResourceExhaustedError(
+                    f"requests[{i}].params.max_grasps",
+                    f"the batch's {total} grasps so far would not fit in one "
+                    f"{limit / 2**20:.0f} MiB response: set max_grasps on its requests",
+                )
+        return detection_pb2.BatchDetectGraspsResponse(responses=responses)
 
     return ServiceDef(
         full_name=FULL_NAME,

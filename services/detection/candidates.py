@@ -3,17 +3,25 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from services.common.errors import InvalidArgumentError
+from services.common.deadline import NO_DEADLINE, Deadline
+from services.common.errors import InvalidArgumentError, ResourceExhaustedError
+from services.detection.budget import DetectionBudget, MiB, split_by_cost
 from services.detection.cloud import GraspRegion, ViewCloud
 from services.detection.grasps import Grasps
 from services.detection.hand import HandGeometry
-from services.detection.hand_search import ClosingRegionPoints, HandSearchResult, search_hands
+from services.detection.hand_search import (
+    ClosingRegionPoints,
+    HandSearchResult,
+    reach_neighbours,
+    search_hands,
+)
 from services.detection.images import grasp_images, num_channels
-from services.detection.local_frames import estimate_frames
+from services.detection.local_frames import LocalFrames, estimate_frames
 from services.detection.neighbors import NeighborIndex
 from services.detection.parallel import map_chunks
 from services.detection.params import CandidateParams, ImageParams
@@ -103,14 +111,30 @@ def region_samples(
     return pool
 
 
-def sample_grasp_candidates(
-    cloud: ViewCloud,
-    hand: HandGeometry | None = None,
-    params: CandidateParams | None = None,
-    region: GraspRegion | None = None,
-) -> CandidateSet:
-    hand = hand or HandGeometry()
-    params = params or CandidateParams()
+@dataclass(frozen=True)
+class SearchInputs:
+    """What the hand search runs on: the prepared cloud, its neighbour index and the samples'
+    local frames."""
+
+    prepared: PreparedCloud
+    index: NeighborIndex
+    frames: LocalFrames
+    num_samples: int
+    timings: dict[str, float]
+
+
+@dataclass(frozen=True)
+class CandidateChunk:
+    """The candidates of a contiguous run of samples, after the aperture filter."""
+
+    grasps: Grasps
+    closing: ClosingRegionPoints
+    orientation: np.ndarray
+
+
+def search_inputs(
+    cloud: ViewCloud, params: CandidateParams, region: GraspRegion | None = None
+) -> SearchInputs:
     timings: dict[str, float] = {}
     prepared = prepare_cloud(cloud, params, timings)
     t0 = time.perf_counter()
@@ -121,11 +145,75 @@ def sample_grasp_candidates(
     frames = estimate_frames(
         index, prepared.normals, samples, params.frame_radius, params.frame_max_nn
     )
+    # "candidates" starts with the sampling and the frames; the search adds its own time.
+    timings["candidates"] = time.perf_counter() - t0
+    return SearchInputs(prepared, index, frames, len(samples), timings)
 
-    def chunk(lo: int, hi: int) -> HandSearchResult:
-        return search_hands(index, prepared.points, frames[lo:hi], hand, params, cloud.frame_id)
 
-    parts = map_chunks(chunk, len(frames.samples), params.workers, min_chunk=32)
+def candidate_chunks(
+    inputs: SearchInputs,
+    hand: HandGeometry,
+    params: CandidateParams,
+    frame_id: str = "",
+    budget: DetectionBudget | None = None,
+    image_bytes: int = 0,
+    deadline: Deadline = NO_DEADLINE,
+) -> Iterator[CandidateChunk]:
+    """The hand search over all samples, in contiguous chunks that each fit ``budget`` (its
+    estimate covers the search and ``image_bytes`` per candidate); one chunk without a budget.
+    The candidates are the same whatever the chunks: each sample is searched on its own."""
+    frames, points = inputs.frames, inputs.prepared.points
+    n = len(frames.samples)
+    if budget is None:
+        yield _search_run(inputs, 0, n, None, hand, params, frame_id)
+        return
+    k = params.num_orientations
+    left = budget.for_chunks(len(inputs.prepared.points), n, k)
+    block = budget.first_block(len(points), k, image_bytes, left)
+    lo = 0
+    while lo < n:
+        hi = min(n, lo + block)
+        deadline.check("candidate search")
+        nbr, per = reach_neighbours(inputs.index, frames.samples[lo:hi], hand)
+        costs = budget.per_sample(per, k, image_bytes)
+        worst = int(np.argmax(costs))
+        if costs[worst] > left:
+            raise ResourceExhaustedError(
+                "cloud",
+                f"{int(per[worst])} points lie within the hand's reach of one sample: searching "
+                f"it would take about {costs[worst] / MiB:.0f} MiB, more than the "
+                f"{left / MiB:.0f} MiB this request has left (--max-request-memory-mb); "
+                "use a coarser voxel_size_m or fewer points",
+            )
+        starts = np.concatenate([[0], np.cumsum(per)])
+        for a, b in split_by_cost(costs, left):
+            deadline.check("candidate search")
+            neighbours = (nbr[starts[a] : starts[b]], per[a:b])
+            yield _search_run(inputs, lo + a, lo + b, neighbours, hand, params, frame_id)
+        block = int(np.clip(left // max(int(costs.mean()), 1), 1, 4096))
+        lo = hi
+
+
+def _search_run(
+    inputs: SearchInputs,
+    lo: int,
+    hi: int,
+    neighbours: tuple[np.ndarray, np.ndarray] | None,
+    hand: HandGeometry,
+    params: CandidateParams,
+    frame_id: str,
+) -> CandidateChunk:
+    """Samples lo..hi-1 searched on the worker threads (neighbours: theirs, if known)."""
+    frames, points = inputs.frames[lo:hi], inputs.prepared.points
+    starts = None if neighbours is None else np.concatenate([[0], np.cumsum(neighbours[1])])
+
+    def part(a: int, b: int) -> HandSearchResult:
+        nb = None
+        if neighbours is not None:
+            nb = (neighbours[0][starts[a] : starts[b]], neighbours[1][a:b])
+        return search_hands(inputs.index, points, frames[a:b], hand, params, frame_id, nb)
+
+    parts = map_chunks(part, hi - lo, params.workers, min_chunk=32)
     grasps = Grasps.concatenate([p.grasps for p in parts])
     closing = ClosingRegionPoints.concatenate(
         [p.closing for p in parts], [len(p.grasps) for p in parts]
@@ -136,9 +224,32 @@ def sample_grasp_candidates(
         kept = np.flatnonzero(keep)
         grasps, orientation = grasps[kept], orientation[kept]
         closing = closing.take(kept, len(keep))
-    timings["candidates"] = time.perf_counter() - t0
+    return CandidateChunk(grasps, closing, orientation)
+
+
+def sample_grasp_candidates(
+    cloud: ViewCloud,
+    hand: HandGeometry | None = None,
+    params: CandidateParams | None = None,
+    region: GraspRegion | None = None,
+) -> CandidateSet:
+    """Every candidate at once, with its closing region (datasets, tests, the CLI); the
+    detector runs the same search in chunks (pipeline.run_detection)."""
+    hand = hand or HandGeometry()
+    params = params or CandidateParams()
+    inputs = search_inputs(cloud, params, region)
+    t0 = time.perf_counter()
+    (chunk,) = candidate_chunks(inputs, hand, params, cloud.frame_id)
+    inputs.timings["candidates"] += time.perf_counter() - t0
     return CandidateSet(
-        grasps, closing, prepared, hand, len(samples), orientation, timings, params.workers
+        chunk.grasps,
+        chunk.closing,
+        inputs.prepared,
+        hand,
+        inputs.num_samples,
+        chunk.orientation,
+        inputs.timings,
+        params.workers,
     )
 
 

@@ -23,7 +23,12 @@ import numpy as np
 import torch
 
 from services.common.deadline import NO_DEADLINE, Deadline
-from services.common.errors import DeadlineExceededError, InvalidArgumentError
+from services.common.errors import (
+    DeadlineExceededError,
+    InvalidArgumentError,
+    ResourceExhaustedError,
+)
+from services.detection.budget import DetectionBudget
 from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier
 from services.detection.cloud import GraspRegion, ViewCloud
 from services.detection.clustering import cluster_grasps
@@ -69,6 +74,14 @@ class DetectorConfig:
     device: str = "auto"  # auto | cpu | cuda (auto: cuda where torch sees a GPU)
     # representation -> expected sha256 of a custom weights file (shipped ones: the model card)
     weights_sha256: dict[str, str] = field(default_factory=dict)
+    # Working memory one detection may use (budget.py); None: no bound (in-process tools).
+    max_request_memory_mb: float | None = None
+    # The largest response a transport accepts: a result that would not fit is refused.
+    max_response_bytes: int | None = None
+
+
+# Encoded size of one grasp in a response (pose, axes, width, score, sample point), with room.
+RESPONSE_BYTES_PER_GRASP = 200
 
 
 class Detector:
@@ -110,6 +123,7 @@ class Detector:
         try:
             t0 = time.perf_counter()
             params = replace(req.params, workers=self.threads)
+            mb = self.config.max_request_memory_mb
             run = run_detection(
                 req.cloud,
                 params,
@@ -119,6 +133,7 @@ class Detector:
                 classifier=clf,
                 deadline=deadline,
                 mirror_average=req.mirror_average,
+                budget=None if mb is None else DetectionBudget.megabytes(mb),
             )
         finally:
             self._slots.release()
@@ -129,6 +144,15 @@ class Detector:
             grasps, _ = cluster_grasps(grasps, req.cluster_min_inliers)
         if req.max_grasps:
             grasps = grasps[: req.max_grasps]
+        limit = self.config.max_response_bytes
+        if limit and len(grasps) * RESPONSE_BYTES_PER_GRASP > limit:
+            raise ResourceExhaustedError(
+                "params.max_grasps",
+                f"{len(grasps)} grasps would make a response of about "
+                f"{len(grasps) * RESPONSE_BYTES_PER_GRASP / 2**20:.0f} MiB, more than the "
+                f"{limit / 2**20:.0f} MiB a message may hold: set max_grasps (at most "
+                f"{limit // RESPONSE_BYTES_PER_GRASP})",
+            )
         seconds = {k: float(v) for k, v in run.seconds.items() if v is not None}
         seconds["total"] = time.perf_counter() - t0
         return DetectResult(

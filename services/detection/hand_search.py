@@ -42,6 +42,10 @@ class ClosingRegionPoints:
     point: np.ndarray  # (P,) index into PreparedCloud.points
     local: np.ndarray  # (P, 3) float32 hand-frame coordinates (x in [0, depth])
 
+    @classmethod
+    def empty(cls) -> ClosingRegionPoints:
+        return cls(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3), np.float32))
+
     def subset(self, lo: int, hi: int) -> ClosingRegionPoints:
         """The points of candidates lo..hi-1, renumbered from 0."""
         m = (self.candidate >= lo) & (self.candidate < hi)
@@ -93,6 +97,13 @@ def behind_check_radius(hand: HandGeometry) -> float:
     return max(hand.outer_diameter - hand.finger_width, hand.depth, 0.5 * hand.height)
 
 
+def reach_neighbours(
+    index: NeighborIndex, samples: np.ndarray, hand: HandGeometry
+) -> tuple[np.ndarray, np.ndarray]:
+    """(indices grouped by sample, count per sample) of the points within the hand's reach."""
+    return index.within_grouped(samples, reach_radius(hand))
+
+
 def search_hands(
     index: NeighborIndex,
     points: np.ndarray,
@@ -100,7 +111,9 @@ def search_hands(
     hand: HandGeometry,
     params: CandidateParams,
     frame_id: str = "",
+    neighbours: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> HandSearchResult:
+    """``neighbours``: reach_neighbours of these frames' samples when the caller has them."""
     q_count = len(frames.samples)
     k_count = params.num_orientations
     if q_count == 0:
@@ -117,7 +130,7 @@ def search_hands(
 
     # Points in reach, in each sample's frame: z along the curvature axis, (u, v) along the
     # normal and the binormal. Only a slab of the hand's height matters for any orientation.
-    nbr, per_sample = index.within_grouped(frames.samples, reach_radius(hand))
+    nbr, per_sample = neighbours or reach_neighbours(index, frames.samples, hand)
     # Coordinates are kept as separate float32 columns: np.take / np.repeat (neighbours come
     # grouped by sample) and elementwise arithmetic on contiguous columns are several times
     # faster than fancy indexing and einsum on (E, 3) rows, for the largest arrays of the search.

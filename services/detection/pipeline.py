@@ -8,10 +8,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from services.common.deadline import NO_DEADLINE, Deadline
-from services.detection.candidates import CandidateSet, sample_grasp_candidates
+from services.detection.budget import DetectionBudget
+from services.detection.candidates import CandidateSet, candidate_chunks, search_inputs
 from services.detection.classifier import GraspClassifier
 from services.detection.cloud import GraspRegion, ViewCloud
+from services.detection.grasps import Grasps
 from services.detection.hand import HandGeometry
+from services.detection.hand_search import ClosingRegionPoints
+from services.detection.images import num_channels
 from services.detection.params import CandidateParams, ImageParams
 
 STAGES = ("preprocess", "normals", "candidates", "images", "classify")
@@ -20,7 +24,7 @@ STAGES = ("preprocess", "normals", "candidates", "images", "classify")
 @dataclass(frozen=True)
 class DetectionRun:
     candidates: CandidateSet
-    images: np.ndarray
+    images: np.ndarray | None  # None when run with a budget (only the grasps are kept)
     seconds: dict[str, float | None]  # per stage and "total"; classify is None without a model
 
     @property
@@ -38,33 +42,108 @@ def run_detection(
     classifier: GraspClassifier | None = None,
     deadline: Deadline = NO_DEADLINE,
     mirror_average: bool = False,
+    budget: DetectionBudget | None = None,
 ) -> DetectionRun:
     """Candidates, their images and, with a classifier, their scores (grasps best first).
 
     The images follow the classifier's representation when one is given; ``mirror_average``
-    scores each as the mean over it and its three mirror images (GraspClassifier.score)."""
+    scores each as the mean over it and its three mirror images (GraspClassifier.score).
+
+    With a ``budget`` the samples are searched, imaged and scored in chunks that fit it
+    (budget.py) and only the grasps are kept: the run's images are then None and its closing
+    regions empty. Its grasps and scores equal those of a run without a budget: each sample is
+    searched on its own and the network sees the same batches (images wait across chunks
+    until a whole batch of the classifier's size is there)."""
     if classifier is not None:
         image_params = replace(
             image_params or ImageParams(), representation=classifier.representation
         )
+    image_params = image_params or ImageParams()
+    hand = hand or HandGeometry()
+    params = params or CandidateParams()
     t0 = time.perf_counter()
-    cs = sample_grasp_candidates(cloud, hand, params, region)
-    deadline.check("candidate search")
-    images = cs.images(image_params)
-    deadline.check("grasp images")
-    if classifier is not None:
-        t1 = time.perf_counter()
-        scores = classifier.score(images, deadline, mirror_average=mirror_average)
-        cs.timings["classify"] = time.perf_counter() - t1
-        order = np.argsort(-scores, kind="stable")
-        cs = replace(
-            cs,
-            grasps=cs.grasps.with_scores(scores)[order],
-            closing=cs.closing.take(order, len(order)),
-            orientation=cs.orientation[order],
+    image_bytes = num_channels(image_params.representation) * image_params.size**2
+    if budget is not None:  # refused before any work when even the fixed part cannot fit
+        budget.for_chunks(len(cloud.points), params.num_samples, params.num_orientations)
+    inputs = search_inputs(cloud, params, region)
+    timings = inputs.timings
+    timings.setdefault("images", 0.0)
+    keep_all = budget is None
+    grasps, closings, orientations, images, scores = [], [], [], [], []
+    pending: list[np.ndarray] = []  # images waiting for a whole classifier batch
+
+    def classify(final: bool) -> None:
+        batch = classifier.batch_size
+        waiting = np.concatenate(pending) if len(pending) > 1 else pending[0]
+        cut = len(waiting) if final else len(waiting) - len(waiting) % batch
+        if cut:
+            t = time.perf_counter()
+            scores.append(classifier.score(waiting[:cut], deadline, mirror_average=mirror_average))
+            timings["classify"] = timings.get("classify", 0.0) + time.perf_counter() - t
+        pending[:] = [waiting[cut:]] if cut < len(waiting) else []
+
+    t_search = time.perf_counter()
+    search_s = 0.0
+    for chunk in candidate_chunks(
+        inputs, hand, params, cloud.frame_id, budget, image_bytes, deadline
+    ):
+        search_s += time.perf_counter() - t_search
+        deadline.check("candidate search")
+        cs = CandidateSet(
+            chunk.grasps,
+            chunk.closing,
+            inputs.prepared,
+            hand,
+            inputs.num_samples,
+            chunk.orientation,
+            {},
+            params.workers,
         )
-        images = images[order]
-    total = time.perf_counter() - t0
-    seconds: dict[str, float | None] = {s: cs.timings.get(s) for s in STAGES}
-    seconds["total"] = total
-    return DetectionRun(cs, images, seconds)
+        chunk_images = cs.images(image_params)
+        timings["images"] += cs.timings["images"]
+        deadline.check("grasp images")
+        grasps.append(chunk.grasps)
+        orientations.append(chunk.orientation)
+        if keep_all:
+            closings.append(chunk.closing)
+            images.append(chunk_images)
+        if classifier is not None:
+            pending.append(chunk_images)
+            classify(final=False)
+        t_search = time.perf_counter()
+    timings["candidates"] += search_s
+    if classifier is not None and pending:
+        classify(final=True)
+    if not grasps:  # no samples at all
+        grasps, orientations = [Grasps.empty(cloud.frame_id)], [np.zeros(0, np.int64)]
+        images.append(np.zeros((0, num_channels(image_params.representation), 60, 60), np.uint8))
+    all_grasps = Grasps.concatenate(grasps)
+    orientation = np.concatenate(orientations)
+    sizes = [len(g) for g in grasps]
+    closing = (
+        ClosingRegionPoints.concatenate(closings, sizes)
+        if keep_all
+        else ClosingRegionPoints.empty()
+    )
+    all_images = np.concatenate(images) if keep_all else None
+    if classifier is not None:
+        all_scores = np.concatenate(scores) if scores else np.zeros(0)
+        order = np.argsort(-all_scores, kind="stable")
+        all_grasps = all_grasps.with_scores(all_scores)[order]
+        orientation = orientation[order]
+        if keep_all:
+            closing = closing.take(order, len(order))
+            all_images = all_images[order]
+    cs = CandidateSet(
+        all_grasps,
+        closing,
+        inputs.prepared,
+        hand,
+        inputs.num_samples,
+        orientation,
+        timings,
+        params.workers,
+    )
+    seconds: dict[str, float | None] = {s: timings.get(s) for s in STAGES}
+    seconds["total"] = time.perf_counter() - t0
+    return DetectionRun(cs, all_images, seconds)

@@ -41,6 +41,8 @@ def build_server(settings: DetectionSettings) -> ServiceServer:
             precision=settings.precision,
             backend=settings.backend,
             device=settings.device,
+            max_request_memory_mb=settings.max_request_memory_mb,
+            max_response_bytes=settings.max_message_bytes,
             weights_sha256={
                 rep: h
                 for rep, h in (("15", settings.weights_15_sha256), ("3", settings.weights_3_sha256))
