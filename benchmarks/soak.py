@@ -9,7 +9,10 @@ at a time until --duration has passed (at most 1800 s), so the run is bounded in
 the clients' count, in load. Workloads:
 
 - detection: table_mug.pcd (or --cloud) at 500 samples with the 15-channel network; clients
-  alternate between gRPC and HTTP (binary protobuf).
+  alternate between gRPC and HTTP (binary protobuf). ``--light-clients N`` adds N clients
+  sending krylon.pcd at 30 samples with a 10 s deadline beside them (``--num-samples`` sets
+  the heavy ones' size), and the summary reports the light requests apart ("light"): how a
+  small request fares while heavy ones hold the detection slot.
 - planner: PlanGrasps for 300 grasps on a seeded 30,000-point synthetic tray scene; clients
   alternate between the transports.
 - robot: the robot has one driver (the session lease), so one client loops ResetScene (a new
@@ -44,6 +47,7 @@ from graspd.machine import benchmark_fields
 from graspd.processes import percentiles, rss_bytes, service_process
 
 DEFAULT_CLOUD = Path(__file__).resolve().parents[1].parent / "shared/data/real-scans/table_mug.pcd"
+LIGHT_CLOUD = DEFAULT_CLOUD.with_name("krylon.pcd")
 MAX_DURATION_S = 1800.0
 
 
@@ -59,6 +63,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--window", type=float, default=60.0, help="seconds per reported window")
     p.add_argument("--cloud", default=str(DEFAULT_CLOUD), help="detection: PCD or PLY file")
     p.add_argument("--num-samples", type=int, default=500, help="detection samples")
+    p.add_argument(
+        "--light-clients",
+        type=int,
+        default=0,
+        help="detection: clients sending krylon.pcd at 30 samples with a 10 s deadline",
+    )
     p.add_argument("--sample-every", type=float, default=2.0, help="seconds between RSS reads")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
@@ -80,7 +90,16 @@ def detection_workload(args, server) -> tuple[list[Operation], list]:
     req = build_detect_request(read_points(args.cloud), num_samples=args.num_samples, seed=0)
     addresses = itertools.cycle((server.grpc_address, server.http_url))
     clients = [DetectionClient(next(addresses), timeout_s=300.0) for _ in range(args.clients)]
-    return [lambda c=c: c.detect_request(req) for c in clients], clients
+    ops = [lambda c=c: c.detect_request(req) for c in clients]
+    light = build_detect_request(read_points(LIGHT_CLOUD), num_samples=30, seed=0)
+    light_clients = [
+        DetectionClient(next(addresses), timeout_s=10.0) for _ in range(args.light_clients)
+    ]
+    for c in light_clients:
+        op = lambda c=c: c.detect_request(light)  # noqa: E731
+        op.light = True
+        ops.append(op)
+    return ops, clients + light_clients
 
 
 def planner_request():
@@ -144,6 +163,7 @@ def run(args) -> dict:
             stop = threading.Event()
 
             def client(op: Operation) -> None:
+                kind = "light" if getattr(op, "light", False) else "regular"
                 while time.perf_counter() < stop_at:
                     t = time.perf_counter()
                     try:
@@ -152,7 +172,7 @@ def run(args) -> dict:
                     except GraspdError as exc:
                         code = exc.code or "ERROR"
                     with lock:
-                        records.append((t - t0, time.perf_counter() - t, code))
+                        records.append((t - t0, time.perf_counter() - t, code, kind))
 
             def sampler() -> None:
                 while not stop.wait(args.sample_every):
@@ -202,6 +222,8 @@ def summarize(args, records, rss, rss_start, rss_end, wall) -> dict:
     if after_first and end_mib:
         growth = 100.0 * (end_mib - after_first) / after_first
     ok_all = [r[1] for r in records if r[2] == "OK"]
+    light = [r for r in records if r[3] == "light"]
+    light_ok = [r[1] for r in light if r[2] == "OK"]
     return {
         "service": args.service,
         "clients": args.clients,
@@ -219,6 +241,14 @@ def summarize(args, records, rss, rss_start, rss_end, wall) -> dict:
         },
         "rss_growth_pct": growth,
         "windows": windows,
+        "light": {
+            "clients": args.light_clients,
+            "requests": len(light),
+            "errors": len(light) - len(light_ok),
+            **percentiles(light_ok),
+        }
+        if args.service == "detection"
+        else None,
         **benchmark_fields(),
     }
 

@@ -79,3 +79,101 @@ def test_a_batch_item_too_big_for_the_budget_is_named(small_budget_server, trans
         assert info.value.code == "RESOURCE_EXHAUSTED"
         assert info.value.field == "requests[1].params.num_samples"
         assert len(client.batch_detect([ok])) == 1  # and it goes on serving
+
+
+def test_a_light_request_is_answered_while_a_heavy_one_holds_the_slot():
+    import threading
+
+    from graspd.processes import ROOT
+    from services.detection.cloud_files import read_points
+
+    srv = build_server(
+        DetectionSettings(
+            grpc_port=0, http_port=0, representations="15", max_concurrent=1, max_request_s=10
+        )
+    )
+    try:
+        srv.start(wait_ready=True)
+        heavy_done = threading.Event()
+        outcome = {}
+
+        def heavy() -> None:
+            with DetectionClient(srv.grpc_address, timeout_s=None) as c:
+                try:
+                    c.detect(_dense_cube(), viewpoints=[[0, 0, 0]], num_samples=20_000)
+                    outcome["heavy"] = "OK"
+                except GraspdError as exc:
+                    outcome["heavy"] = exc.code
+            heavy_done.set()
+
+        threading.Thread(target=heavy, daemon=True).start()
+        time.sleep(2.0)  # the heavy request holds the only regular slot
+        assert not heavy_done.is_set()
+        krylon = read_points(ROOT.parent / "shared" / "data" / "real-scans" / "krylon.pcd")
+        t0 = time.monotonic()
+        with DetectionClient(srv.http_url, timeout_s=10.0) as c:
+            light = c.detect(krylon, num_samples=30)
+        assert time.monotonic() - t0 < 10.0 and len(light.scores) > 0
+        assert not heavy_done.is_set()  # answered beside it, not after it
+        assert heavy_done.wait(30) and outcome["heavy"] == "DEADLINE_EXCEEDED"
+    finally:
+        srv.stop(1.0)
+
+
+def test_the_planner_refuses_what_its_budget_cannot_hold_and_bounds_what_it_runs(service):
+    from graspd import wire
+    from graspd.client import PlannerClient
+    from graspd.v1 import joints_pb2, planning_pb2
+    from services.common.transforms import quaternions_from_rotations
+    from services.planner.api import BYTES_PER_GRASP, BYTES_PER_POINT
+    from services.planner.robot_model import joint_names, right_arm
+    from services.planner.scenes import box_grasps, tray_scene
+
+    planner = service("planner", "--max-request-memory-mb", "512", "--max-request-s", "6")
+    idle = rss_bytes(planner.pid)
+    scene = tray_scene(num_points=200_000, num_boxes=8, seed=1)
+    arm = right_arm()
+
+    def request(n: int) -> planning_pb2.PlanGraspsRequest:
+        g = box_grasps(scene, n, seed=2)
+        return planning_pb2.PlanGraspsRequest(
+            grasps=wire.grasp_messages(
+                g.positions, quaternions_from_rotations(g.rotations), g.widths, g.scores
+            ),
+            cloud=wire.encode_point_cloud(scene.points),
+            joint_state=joints_pb2.JointState(
+                names=list(joint_names()), positions_rad=(0.5 * (arm.lower + arm.upper)).tolist()
+            ),
+        )
+
+    with PlannerClient(planner.grpc_address, timeout_s=None) as client:
+        with pytest.raises(GraspdError) as info:
+            client.plan(request(20_000))  # the most grasps the schema allows
+        assert info.value.code == "RESOURCE_EXHAUSTED" and info.value.field == "grasps"
+        most = int((512 * 2**20 - len(scene.points) * BYTES_PER_POINT) // BYTES_PER_GRASP)
+        try:  # the most this budget allows: answered, or stopped at the service's maximum
+            client.plan(request(most))
+        except GraspdError as exc:
+            assert exc.code == "DEADLINE_EXCEEDED"
+        above = peak_rss_bytes(planner.pid) - idle
+        assert above < 512 * 2**20, f"{above / 2**20:.0f} MiB above the idle planner"
+        assert len(client.plan(request(20)).plans) > 0  # and it goes on serving
+
+
+def test_the_robot_under_its_heaviest_calls_stays_in_budget(service, robot_driver):
+    from services.common.objects import TEST_OBJECTS
+    from services.robot.sim import MAX_SCENE_OBJECTS
+
+    robot_svc = service("robot", "--max-request-memory-mb", "1024")
+    idle = rss_bytes(robot_svc.pid)
+    robot = robot_driver(robot_svc.grpc_address, timeout_s=120)
+    reset = robot.reset(seed=3, object_names=list(TEST_OBJECTS)[:MAX_SCENE_OBJECTS])
+    assert 0 < len(reset.objects) <= MAX_SCENE_OBJECTS
+    robot.capture("active")
+    assert robot.render(width_px=1920, height_px=1080)[:4] == b"\x89PNG"
+    with pytest.raises(GraspdError) as info:
+        robot.render(width_px=4096, height_px=4096)
+    assert info.value.code == "INVALID_ARGUMENT"
+    above = peak_rss_bytes(robot_svc.pid) - idle
+    assert above < 1024 * 2**20, f"{above / 2**20:.0f} MiB above the idle robot"
+    assert httpx.get(robot_svc.http_url + "/readyz", timeout=5).status_code == 200

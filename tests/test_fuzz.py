@@ -36,3 +36,13 @@ def test_short_fuzz_pass(service, capsys):
                 "UNAUTHENTICATED",
             }
         ), code
+
+
+@pytest.mark.parametrize("service", ["detection", "planner", "robot"])
+def test_requests_at_the_limits_get_results_or_refusals_and_no_server_error(service):
+    from benchmarks import limits_fuzz
+
+    result = limits_fuzz.run(service, cases=10, seed=1, deadline_s=2.0, budget_mb=2048.0)
+    assert result["cases"] == 10 and result["crashes"] == 0, result
+    assert result["server_errors"] == 0, result["examples"]
+    assert result["peak_rss_mib"] - result["idle_rss_mib"] < 2048.0, result

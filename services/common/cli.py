@@ -47,6 +47,7 @@ def run_service(
         level=getattr(logging, settings.log_level.upper(), logging.INFO),
         format=f"%(asctime)s {name} %(levelname)s %(name)s: %(message)s",
     )
+    limit_malloc_arenas()
     server: ServiceServer = build(settings)
     try:
         server.start()
@@ -58,6 +59,21 @@ def run_service(
         flush=True,
     )
     return serve_forever(server)
+
+
+def limit_malloc_arenas(arenas: int = 2) -> None:
+    """Cap glibc's malloc arenas before the server's threads start. By default every thread
+    that allocates may get an arena of its own (up to 8 per core), and what a request freed in
+    one stays there for that thread alone, so a service's resident size crept up by the sum of
+    its requests' peaks; with two arenas freed memory is reused and trimmed (server.py)."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            m_arena_max = -8
+            ctypes.CDLL("libc.so.6").mallopt(m_arena_max, arenas)
+        except (OSError, AttributeError):  # not glibc
+            pass
 
 
 def _invalid(name: str, exc: ValidationError) -> int:

@@ -19,6 +19,7 @@ INVALID_ARGUMENT / 400, never an INTERNAL error from a deserializer.
 
 from __future__ import annotations
 
+import gc
 import hmac
 import json
 import logging
@@ -150,6 +151,7 @@ class ServiceServer:
         self.on_stop: Callable[[], None] | None = None  # releases the core (after draining)
         self._in_flight = 0
         self._in_flight_lock = threading.Lock()
+        self._heavy_call_ended = False  # the last call over HEAVY_CALL_S: release its memory
         rps = settings.rate_limit_rps
         self._bucket = TokenBucket(rps, 2.0 * rps) if rps > 0 else None
         self.app = self._build_app()
@@ -323,8 +325,15 @@ class ServiceServer:
             )
         if self._stopping.is_set():
             raise UnavailableError(f"{self.service.short_name} is shutting down")
+        if self._heavy_call_ended:
+            # What the last heavy call still held while its answer or error was on its way out
+            # (a failed call's traceback keeps its frames' arrays) is freed before this one
+            # allocates. Light calls skip it: a full collection costs about 0.1 s.
+            self._heavy_call_ended = False
+            release_free_memory()
         request = _parse(method.request_cls, body, json_body)
         deadline = deadline.capped(self.settings.max_request_s)
+        t0 = time.monotonic()
         with self._in_flight_lock:
             self._in_flight += 1
         try:
@@ -332,6 +341,9 @@ class ServiceServer:
         finally:
             with self._in_flight_lock:
                 self._in_flight -= 1
+            if time.monotonic() - t0 > HEAVY_CALL_S:
+                self._heavy_call_ended = True
+                release_free_memory()
 
     @property
     def calls_in_flight(self) -> int:
@@ -531,6 +543,32 @@ class TokenBucket:
                 self.tokens -= 1.0
                 return True
             return False
+
+
+def _malloc_trim():
+    try:
+        import ctypes
+
+        return ctypes.CDLL("libc.so.6").malloc_trim
+    except (OSError, AttributeError):  # not glibc
+        return None
+
+
+_MALLOC_TRIM = _malloc_trim() if sys.platform.startswith("linux") else None
+
+
+HEAVY_CALL_S = 0.5  # calls longer than this have their memory released after them
+
+
+def release_free_memory() -> None:
+    """Collect cycles and give the heap's free pages back to the system after a heavy call.
+    glibc keeps what a call freed in its arenas, so without this the resident size after a few
+    large requests stayed at the sum of their peaks (measured: 2.1 GiB above idle after ten
+    requests that each stayed under a 2 GiB budget), and a budget per request would not bound
+    the process."""
+    gc.collect()  # a failed call's traceback holds its frames' arrays in a reference cycle
+    if _MALLOC_TRIM is not None:
+        _MALLOC_TRIM(0)
 
 
 def _http_deadline(request: Request) -> Deadline:

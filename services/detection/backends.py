@@ -24,6 +24,7 @@ views and on held-out objects (``graspd evaluate --backend B --precision P
 from __future__ import annotations
 
 import os
+import queue
 import threading
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -111,6 +112,10 @@ class NetRunner(Protocol):
         """(N, 2) float32 logits for (N, C, size, size) uint8 images."""
         ...
 
+    def warm_up(self) -> None:
+        """Run a full batch once (kernels and buffers allocated before the first request)."""
+        ...
+
 
 def resolve_device(device: str = "auto") -> str:
     """ "cpu" or "cuda"; "auto" is cuda where torch sees a GPU."""
@@ -140,6 +145,11 @@ class TorchRunner:
         self.net.eval().to(self.device, memory_format=torch.channels_last)
         self.net.to(PRECISIONS[self.precision])
 
+    def warm_up(self) -> None:
+        """One full batch, so oneDNN's kernels and buffers exist before the first request."""
+        n = self.net
+        self.logits(np.zeros((self.batch_size, n.channels, n.size, n.size), np.uint8))
+
     @torch.inference_mode()
     def logits(self, images: np.ndarray) -> np.ndarray:
         x = torch.from_numpy(np.ascontiguousarray(images)).to(self.device, non_blocking=True)
@@ -163,6 +173,7 @@ class OpenVinoRunner:
     net: LeNet
     threads: int = 0  # 0: the plugin's choice (every core)
     int8_ranges: dict | None = None  # {"conv2_input": [low, high]}: precision int8
+    requests: int = 2  # infer requests at most: the detections that may run at once
     backend: str = field(default="openvino", init=False)
     precision: str = field(default="float32", init=False)
     device: str = field(default="cpu", init=False)
@@ -179,7 +190,9 @@ class OpenVinoRunner:
         if self.threads > 0:
             config["INFERENCE_NUM_THREADS"] = int(self.threads)
         self.compiled = ov.Core().compile_model(self._graph(), "CPU", config)
-        self._local = threading.local()
+        self._pool: queue.SimpleQueue = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._created = 0
 
     def _graph(self):
         import openvino as ov
@@ -226,13 +239,36 @@ class OpenVinoRunner:
         return ov.Model([h], [x], "lenet")
 
     def logits(self, images: np.ndarray) -> np.ndarray:
-        # One infer request per thread: a compiled model's own request serves one call at a
-        # time ("Infer Request is busy" under concurrent detections).
-        request = getattr(self._local, "request", None)
-        if request is None:
-            request = self._local.request = self.compiled.create_infer_request()
-        x = np.ascontiguousarray(images, dtype=np.uint8)
-        return np.array(request.infer([x])[0], dtype=np.float32)
+        # A pool of infer requests, one per concurrent caller up to ``requests``: a compiled
+        # model's own request serves one call at a time ("Infer Request is busy" under
+        # concurrent detections), and each request keeps its intermediate buffers (about
+        # 300 MB at 512 images), so one per server thread would grow without bound.
+        try:
+            request = self._pool.get_nowait()
+        except queue.Empty:
+            with self._lock:
+                new = self._created < self.requests
+                self._created += new
+            request = self.compiled.create_infer_request() if new else self._pool.get()
+        try:
+            x = np.ascontiguousarray(images, dtype=np.uint8)
+            return np.array(request.infer([x])[0], dtype=np.float32)
+        finally:
+            self._pool.put(request)
+
+    def warm_up(self) -> None:
+        """Allocate every pooled request's buffers at full batch size now, so that they count
+        in the idle process's memory rather than in the first requests'."""
+        x = np.zeros((self.batch_size, self.net.channels, self.net.size, self.net.size), np.uint8)
+        with self._lock:
+            while self._created < self.requests:
+                self._created += 1
+                self._pool.put(self.compiled.create_infer_request())
+        held = [self._pool.get() for _ in range(self.requests)]
+        for request in held:
+            request.infer([x])
+        for request in held:
+            self._pool.put(request)
 
 
 def make_runner(
@@ -242,6 +278,7 @@ def make_runner(
     device: str = "cpu",
     threads: int = 0,
     int8_ranges: dict | None = None,
+    concurrency: int = 2,
 ) -> NetRunner:
     """A runner for resolved names (resolve_backend, resolve_device)."""
     if backend == "openvino":
@@ -249,5 +286,7 @@ def make_runner(
             raise InvalidArgumentError("device", "the openvino backend runs on the CPU only")
         if precision == "int8" and int8_ranges is None:
             raise InvalidArgumentError("precision", "int8 needs a calibration (calibrate.py)")
-        return OpenVinoRunner(net, threads, int8_ranges if precision == "int8" else None)
+        return OpenVinoRunner(
+            net, threads, int8_ranges if precision == "int8" else None, max(1, concurrency)
+        )
     return TorchRunner(net, precision, device)

@@ -117,6 +117,7 @@ class GraspClassifier:
         backend: str = "auto",
         device: str = "cpu",
         threads: int = 0,
+        concurrency: int = 2,
     ) -> GraspClassifier:
         """Weights from ``path`` (or the shipped default for ``representation``).
 
@@ -125,7 +126,8 @@ class GraspClassifier:
         the same recall at 99% precision, docs/results.md), else OpenVINO (int8 where the
         weights have a calibration file beside them, float32 otherwise) where it is
         installed, else torch in float32. ``device`` "auto" is CUDA where torch sees a GPU
-        (torch only)."""
+        (torch only). ``concurrency``: how many callers may score at once (OpenVINO keeps
+        that many infer requests)."""
         p = Path(path) if path else DEFAULT_WEIGHTS.get(representation)
         if p is None or not p.is_file():
             raise InvalidArgumentError(
@@ -150,7 +152,9 @@ class GraspClassifier:
         )
         ranges = load_int8_ranges(p, digest) if precision == "int8" else None
         # The runner gets its own copy: torch's runner converts it to its dtype and device.
-        runner = make_runner(copy.deepcopy(net), backend, precision, device, threads, ranges)
+        runner = make_runner(
+            copy.deepcopy(net), backend, precision, device, threads, ranges, concurrency
+        )
         meta = {**doc.get("meta", {}), "sha256": digest}
         return cls(net, doc["representation"], meta, runner=runner)
 

@@ -5,11 +5,15 @@ messages with wire.py into a DetectRequest and call Detector.detect.
 
 Concurrency model: any number of callers may call detect() at once from the transports'
 thread pools; at most ``max_concurrent`` detections run at a time (default 1) and the others
-wait for a slot, each until its own deadline. One detection already uses every core (candidate
-search and images split across ``threads`` threads, the CNN across torch's intra-op threads),
-so running more at once on a small machine only makes each slower. The classifiers are
-read-only after load() and safe to share; results do not depend on how many requests run
-together (tests/test_detection_service.py checks 8 parallel against 8 serial).
+wait for a slot, each until its own deadline. ``light_slots`` more (default 1) serve only small
+requests (a few samples on a small cloud) while the regular slots are busy, so that a heavy
+request, which may run until the service's maximum call time, cannot keep a light one waiting
+(docs/reliability.md). Each detection stays under its memory budget (budget.py), so the
+process needs at most (max_concurrent + light_slots) budgets above its idle size. One detection
+already uses every core (candidate search and images split across ``threads`` threads, the CNN
+across its backend's threads), so running more at once on a small machine only makes each
+slower. The classifiers are read-only after load() and safe to share; results do not depend on
+how many requests run together (tests/test_detection_service.py checks 8 parallel against 8 serial).
 """
 
 from __future__ import annotations
@@ -19,7 +23,6 @@ import threading
 import time
 from dataclasses import dataclass, field, replace
 
-import numpy as np
 import torch
 
 from services.common.deadline import NO_DEADLINE, Deadline
@@ -78,10 +81,44 @@ class DetectorConfig:
     max_request_memory_mb: float | None = None
     # The largest response a transport accepts: a result that would not fit is refused.
     max_response_bytes: int | None = None
+    # Slots only small requests may take, so that one still gets an answer in seconds while
+    # heavy ones hold every regular slot (docs/reliability.md).
+    light_slots: int = 1
+    light_max_samples: int = 100
+    light_max_points: int = 50_000
 
 
 # Encoded size of one grasp in a response (pose, axes, width, score, sample point), with room.
 RESPONSE_BYTES_PER_GRASP = 200
+
+
+class DetectionSlots:
+    """``regular`` slots any detection may take and ``light`` slots only small ones may take
+    when no regular one is free. Waiting ends at the caller's deadline."""
+
+    def __init__(self, regular: int, light: int) -> None:
+        self.free = {"regular": regular, "light": light}
+        self._cond = threading.Condition()
+
+    def acquire(self, light: bool, deadline: Deadline) -> str:
+        kinds = ("regular", "light") if light else ("regular",)
+        with self._cond:
+            while True:
+                for kind in kinds:
+                    if self.free[kind] > 0:
+                        self.free[kind] -= 1
+                        return kind
+                left = deadline.remaining()
+                if left is not None and left <= 0:
+                    raise DeadlineExceededError(
+                        "deadline exceeded waiting for a free detection slot"
+                    )
+                self._cond.wait(timeout=left)
+
+    def release(self, kind: str) -> None:
+        with self._cond:
+            self.free[kind] += 1
+            self._cond.notify_all()
 
 
 class Detector:
@@ -89,7 +126,8 @@ class Detector:
         self.config = config or DetectorConfig()
         self.classifiers: dict[str, GraspClassifier] = {}
         self.model_ids: dict[str, str] = {}
-        self._slots = threading.BoundedSemaphore(max(1, self.config.max_concurrent))
+        c = self.config
+        self._slots = DetectionSlots(max(1, c.max_concurrent), max(0, c.light_slots))
         self.threads = self.config.threads or len(os.sched_getaffinity(0))
 
     def load(self) -> None:
@@ -100,14 +138,30 @@ class Detector:
             expected = self.config.weights_sha256.get(rep)
             c = self.config
             clf = GraspClassifier.load(
-                path, rep, c.precision, expected, c.backend, c.device, self.threads
+                path,
+                rep,
+                c.precision,
+                expected,
+                c.backend,
+                c.device,
+                self.threads,
+                concurrency=max(1, c.max_concurrent) + max(0, c.light_slots),
             )
-            # One forward pass so the first request does not pay for the kernels' set-up.
-            clf.score(np.zeros((2, clf.net.channels, clf.net.size, clf.net.size), np.uint8))
+            # Full batches through the network now: the first request does not pay for the
+            # kernels' set-up, and the buffers count in the idle process, not in a request.
+            clf.runner.warm_up()
             self.classifiers[rep] = clf
             self.model_ids[rep] = (
                 f"{rep}-channel LeNet {clf.description} sha256:{clf.meta['sha256'][:16]}"
             )
+
+    def is_light(self, req: DetectRequest) -> bool:
+        """A small request (one object's scan, a few samples) that may use the light slots."""
+        c = self.config
+        return (
+            req.params.num_samples <= c.light_max_samples
+            and len(req.cloud.points) <= c.light_max_points
+        )
 
     def detect(self, req: DetectRequest, deadline: Deadline = NO_DEADLINE) -> DetectResult:
         clf = self.classifiers.get(req.representation)
@@ -117,9 +171,7 @@ class Detector:
                 f"this server has no model for {req.representation!r}; it serves "
                 f"{sorted(self.classifiers)}",
             )
-        left = deadline.remaining()
-        if not self._slots.acquire(timeout=-1 if left is None else max(0.0, left)):
-            raise DeadlineExceededError("deadline exceeded waiting for a free detection slot")
+        slot = self._slots.acquire(self.is_light(req), deadline)
         try:
             t0 = time.perf_counter()
             params = replace(req.params, workers=self.threads)
@@ -136,7 +188,7 @@ class Detector:
                 budget=None if mb is None else DetectionBudget.megabytes(mb),
             )
         finally:
-            self._slots.release()
+            self._slots.release(slot)
         grasps = run.candidates.grasps  # sorted best first
         if req.min_score > 0:
             grasps = grasps[grasps.scores >= req.min_score]

@@ -73,14 +73,26 @@ def run_detection(
     pending: list[np.ndarray] = []  # images waiting for a whole classifier batch
 
     def classify(final: bool) -> None:
+        """Score the pending images in whole classifier batches (and, ``final``, the rest),
+        copying at most one batch: the chunks' images are never joined into one array."""
         batch = classifier.batch_size
-        waiting = np.concatenate(pending) if len(pending) > 1 else pending[0]
-        cut = len(waiting) if final else len(waiting) - len(waiting) % batch
-        if cut:
+        total = sum(len(a) for a in pending)
+        while total >= batch or (final and total > 0):
+            take, parts = min(batch, total), []
+            need = take
+            while need:
+                head = pending[0]
+                parts.append(head[:need])
+                if len(head) <= need:
+                    pending.pop(0)
+                else:
+                    pending[0] = head[need:]
+                need -= len(parts[-1])
+            x = parts[0] if len(parts) == 1 else np.concatenate(parts)
             t = time.perf_counter()
-            scores.append(classifier.score(waiting[:cut], deadline, mirror_average=mirror_average))
+            scores.append(classifier.score(x, deadline, mirror_average=mirror_average))
             timings["classify"] = timings.get("classify", 0.0) + time.perf_counter() - t
-        pending[:] = [waiting[cut:]] if cut < len(waiting) else []
+            total -= take
 
     t_search = time.perf_counter()
     search_s = 0.0

@@ -16,6 +16,11 @@ class DetectionSettings(ServerSettings):
     http_port: int = 8051
     threads: int = 0  # CPU threads per detection; 0: all available
     max_concurrent: int = 1  # detections running at once; the rest wait (see detector.py)
+    # Extra slots for small requests (at most light_max_samples samples and light_max_points
+    # points) while the regular ones are busy, so a heavy request cannot starve them.
+    light_slots: int = 1
+    light_max_samples: int = 100
+    light_max_points: int = 50_000
     max_points: int = 2_000_000
     precision: str = "auto"  # auto | float32 | bfloat16
     backend: str = "auto"  # auto | torch | openvino (services/detection/backends.py)
@@ -42,6 +47,9 @@ def build_server(settings: DetectionSettings) -> ServiceServer:
             backend=settings.backend,
             device=settings.device,
             max_request_memory_mb=settings.max_request_memory_mb,
+            light_slots=settings.light_slots,
+            light_max_samples=settings.light_max_samples,
+            light_max_points=settings.light_max_points,
             max_response_bytes=settings.max_message_bytes,
             weights_sha256={
                 rep: h

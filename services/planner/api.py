@@ -98,12 +98,23 @@ def _rename(field: str) -> str:
     )
 
 
+# Peak working memory of one plan above the idle service, fitted to measured peaks (tray
+# scenes, 1,000-20,000 grasps, 30,000-2,000,000 points: about 140 KB a grasp and 60 B a point
+# in-process, 180 KB a grasp as a service, whose request decoding adds its own copies), with
+# room: the budget refuses a request up front rather than exceed it.
+BYTES_PER_GRASP = 200_000
+BYTES_PER_POINT = 200
+
+
 class PlannerCore:
-    def __init__(self, max_grasps: int, max_points: int) -> None:
+    def __init__(
+        self, max_grasps: int, max_points: int, max_request_memory_mb: float | None = None
+    ) -> None:
         self.planner: Planner | None = None
         self.names = joint_names()
         self.max_grasps = max_grasps
         self.max_points = max_points
+        self.budget_bytes = None if max_request_memory_mb is None else max_request_memory_mb * 2**20
         self.lock = threading.Lock()
 
     def load(self) -> None:
@@ -128,6 +139,18 @@ class PlannerCore:
                 "grasps",
                 f"{len(msg.grasps)} grasps exceed this server's limit of {self.max_grasps}",
             )
+        n_points = msg.cloud.point_count if msg.HasField("cloud") else 0
+        need = len(msg.grasps) * BYTES_PER_GRASP + n_points * BYTES_PER_POINT
+        if self.budget_bytes is not None and need > self.budget_bytes:
+            largest = max(
+                0, int((self.budget_bytes - n_points * BYTES_PER_POINT) // BYTES_PER_GRASP)
+            )
+            raise ResourceExhaustedError(
+                "grasps",
+                f"{len(msg.grasps)} grasps on {n_points} points need about {need / 2**20:.0f} MiB, "
+                f"more than this service's {self.budget_bytes / 2**20:.0f} MiB per request "
+                f"(--max-request-memory-mb): send at most {largest} grasps per call",
+            )
         params, max_plans = _params(msg.params)
         gs = list(msg.grasps)
         if msg.HasField("cloud") and msg.cloud.data:
@@ -147,7 +170,7 @@ class PlannerCore:
                 raise DeadlineExceededError("deadline exceeded waiting for the planner")
             try:
                 t0 = time.perf_counter()
-                result = self.planner.plan(batch, cloud, q, params)
+                result = self.planner.plan(batch, cloud, q, params, deadline)
                 seconds = time.perf_counter() - t0
             finally:
                 self.lock.release()
@@ -216,5 +239,5 @@ def planner_service(core: PlannerCore) -> ServiceDef:
 
 
 def build_server(settings: PlannerSettings) -> ServiceServer:
-    core = PlannerCore(settings.max_grasps, settings.max_points)
+    core = PlannerCore(settings.max_grasps, settings.max_points, settings.max_request_memory_mb)
     return ServiceServer(planner_service(core), settings)

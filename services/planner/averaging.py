@@ -33,14 +33,40 @@ def similar_pairs(
 
 
 def averaged_positions(
-    positions: np.ndarray, rotations: np.ndarray, max_distance: float, max_angle: float
+    positions: np.ndarray,
+    rotations: np.ndarray,
+    max_distance: float,
+    max_angle: float,
+    chunk: int = 1024,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 3) averaged positions and (N,) neighbourhood sizes (1 = no similar grasp)."""
+    """(N, 3) averaged positions and (N,) neighbourhood sizes (1 = no similar grasp).
+
+    The similar sets are gathered ``chunk`` grasps at a time and summed at once, so memory
+    grows with one chunk's neighbours, not with every pair: thousands of grasps on one box
+    are nearly all within a centimetre of each other, and 20,000 of them made 3 GB of pairs."""
     positions = np.asarray(positions, dtype=np.float64)
-    i, j = similar_pairs(
-        positions, np.asarray(rotations, dtype=np.float64), max_distance, max_angle
-    )
+    rotations = np.asarray(rotations, dtype=np.float64)
     n = len(positions)
-    count = np.bincount(i, minlength=n).astype(np.float64)
-    out = np.stack([np.bincount(i, weights=positions[j, k], minlength=n) for k in range(3)], 1)
-    return out / np.maximum(count, 1.0)[:, None], count.astype(np.int64)
+    count = np.zeros(n, dtype=np.int64)
+    sums = np.zeros((n, 3))
+    if n == 0:
+        return sums, count
+    tree = cKDTree(positions)
+    cos_max = np.cos(max_angle) - 1e-12
+    for lo in range(0, n, chunk):
+        hi = min(n, lo + chunk)
+        near = cKDTree(positions[lo:hi]).sparse_distance_matrix(
+            tree, max_distance, output_type="ndarray"
+        )
+        i, j = near["i"].astype(np.int64) + lo, near["j"].astype(np.int64)
+        other = i != j  # each grasp is in its own set once, whatever the matrix lists
+        i = np.concatenate([i[other], np.arange(lo, hi)])
+        j = np.concatenate([j[other], np.arange(lo, hi)])
+        approach = np.einsum("mi,mi->m", rotations[i, :, 0], rotations[j, :, 0])
+        axis = np.abs(np.einsum("mi,mi->m", rotations[i, :, 2], rotations[j, :, 2]))
+        keep = (approach >= cos_max) & (axis >= cos_max)
+        i, j = i[keep] - lo, j[keep]
+        count[lo:hi] = np.bincount(i, minlength=hi - lo)
+        for k in range(3):
+            sums[lo:hi, k] = np.bincount(i, weights=positions[j, k], minlength=hi - lo)
+    return sums / np.maximum(count, 1)[:, None], count

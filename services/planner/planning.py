@@ -52,6 +52,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.spatial import cKDTree
 
+from services.common.deadline import NO_DEADLINE, Deadline
 from services.planner import gripper
 from services.planner.averaging import averaged_positions
 from services.planner.balance import gravity_lever_arms
@@ -645,7 +646,10 @@ class Planner:
         cloud_points: np.ndarray,
         joint_state: np.ndarray,
         params: PlannerParams | None = None,
+        deadline: Deadline = NO_DEADLINE,
     ) -> PlanResult:
+        """``deadline`` is checked between the stages (pad fit, each depth level, averaging),
+        so a call past it stops with DEADLINE_EXCEEDED instead of finishing for nobody."""
         params = params or PlannerParams()
         t0 = time.perf_counter()
         lower, upper = self.arm.lower, self.arm.upper
@@ -715,6 +719,7 @@ class Planner:
             # fitted, then evenly up to params.pad_depth
             fractions = list(np.linspace(1.0, 0.0, max(params.pad_depth_steps, 2)))
         seconds["pad_fit"] = time.perf_counter() - t
+        deadline.check("the pad fit")
 
         obstacles = VoxelObstacles(cloud, params.voxel_size)
         region_lo, region_hi = gripper.closing_region(
@@ -777,6 +782,7 @@ class Planner:
                 )
                 narrow |= taper > params.max_taper
                 seconds["taper"] = seconds.get("taper", 0.0) + time.perf_counter() - t
+            deadline.check("planning")
             levels.append(
                 (
                     pending,
@@ -815,6 +821,7 @@ class Planner:
             pruned[str(name)] += int(count)
 
         # 5. averaging
+        deadline.check("collision checks")
         t = time.perf_counter()
         final_pos = bases[survivors].copy()
         final_rows = best[survivors]
@@ -878,6 +885,7 @@ class Planner:
                     final_q[target] = configs2[pick]
                     averaged[target] = True
         seconds["averaging"] = time.perf_counter() - t
+        deadline.check("averaging")
 
         # 6. utility and ranking
         a_count = params.approach_arm_samples

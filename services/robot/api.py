@@ -52,6 +52,13 @@ MODES = {
 }
 
 
+# The robot's heaviest legal calls (ResetScene with MAX_SCENE_OBJECTS objects, an active
+# capture, a 1920 x 1080 render) peak about 360 MiB above the loaded service (measured; tests/
+# test_budget_service.py checks it as a process). Every call is bounded by the request limits
+# themselves, so the budget cannot be cut into chunks: one below this is refused at start-up.
+HEAVIEST_CALL_MB = 512
+
+
 class RobotSettings(ServerSettings):
     model_config = SettingsConfigDict(env_prefix="GRASPD_ROBOT_", extra="ignore")
 
@@ -65,6 +72,8 @@ class RobotSettings(ServerSettings):
     # The finger pads' lateral friction (settings.PhysicsSettings.finger_lateral_friction;
     # Bullet multiplies it by the object's at every contact).
     pad_friction: float = Field(default=PhysicsSettings.finger_lateral_friction, gt=0.0, le=10.0)
+    # See HEAVIEST_CALL_MB: a smaller budget could not hold a legal call, so it is refused.
+    max_request_memory_mb: float = Field(default=2048.0, ge=HEAVIEST_CALL_MB)
 
 
 @dataclass
