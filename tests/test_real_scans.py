@@ -51,7 +51,7 @@ def test_krylon_gives_candidates():
     assert np.median(cs.grasps.widths) == pytest.approx(0.055, abs=0.01)
 
 
-def test_benchmark_prints_one_json_object():
+def _benchmark(*flags: str) -> dict:
     out = subprocess.run(
         [
             sys.executable,
@@ -63,8 +63,7 @@ def test_benchmark_prints_one_json_object():
             "20",
             "--repeat",
             "1",
-            "--channels",
-            "kappler",
+            *flags,
             "--json",
         ],
         cwd=ROOT,
@@ -73,7 +72,11 @@ def test_benchmark_prints_one_json_object():
         check=True,
         timeout=120,
     )
-    doc = json.loads(out.stdout)
+    return json.loads(out.stdout)
+
+
+def test_benchmark_prints_one_json_object():
+    doc = _benchmark("--channels", "kappler")
     for key in ("points_in", "points_after_voxel", "num_samples", "num_candidates"):
         assert isinstance(doc[key], int) and doc[key] > 0
     s = doc["seconds"]
@@ -83,30 +86,7 @@ def test_benchmark_prints_one_json_object():
 
 
 def test_benchmark_names_the_backend_the_precision_and_the_cpu():
-    out = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "benchmarks.detection",
-            "--cloud",
-            str(SCANS / "krylon.pcd"),
-            "--num-samples",
-            "20",
-            "--repeat",
-            "1",
-            "--backend",
-            "torch",
-            "--precision",
-            "float32",
-            "--json",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=True,
-        timeout=120,
-    )
-    doc = json.loads(out.stdout)
+    doc = _benchmark("--backend", "torch", "--precision", "float32")
     assert (doc["backend"], doc["precision"], doc["device"]) == ("torch", "float32", "cpu")
     assert doc["cpu"]["model"] and isinstance(doc["cpu"]["isa"], list)
     assert doc["versions"]["torch"] and doc["versions"]["python"]

@@ -122,6 +122,21 @@ class SearchInputs:
     num_samples: int
     timings: dict[str, float]
 
+    def candidate_set(
+        self, chunk: CandidateChunk, hand: HandGeometry, workers: int, timings: dict | None = None
+    ) -> CandidateSet:
+        """A chunk's candidates on this cloud, as a CandidateSet (for their images)."""
+        return CandidateSet(
+            chunk.grasps,
+            chunk.closing,
+            self.prepared,
+            hand,
+            self.num_samples,
+            chunk.orientation,
+            {} if timings is None else timings,
+            workers,
+        )
+
 
 @dataclass(frozen=True)
 class CandidateChunk:
@@ -241,16 +256,7 @@ def sample_grasp_candidates(
     t0 = time.perf_counter()
     (chunk,) = candidate_chunks(inputs, hand, params, cloud.frame_id)
     inputs.timings["candidates"] += time.perf_counter() - t0
-    return CandidateSet(
-        chunk.grasps,
-        chunk.closing,
-        inputs.prepared,
-        hand,
-        inputs.num_samples,
-        chunk.orientation,
-        inputs.timings,
-        params.workers,
-    )
+    return inputs.candidate_set(chunk, hand, params.workers, inputs.timings)
 
 
 def aperture_ok(widths: np.ndarray, params: CandidateParams) -> np.ndarray:

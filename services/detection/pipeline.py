@@ -9,7 +9,12 @@ import numpy as np
 
 from services.common.deadline import NO_DEADLINE, Deadline
 from services.detection.budget import DetectionBudget
-from services.detection.candidates import CandidateSet, candidate_chunks, search_inputs
+from services.detection.candidates import (
+    CandidateChunk,
+    CandidateSet,
+    candidate_chunks,
+    search_inputs,
+)
 from services.detection.classifier import GraspClassifier
 from services.detection.cloud import GraspRegion, ViewCloud
 from services.detection.grasps import Grasps
@@ -101,16 +106,7 @@ def run_detection(
     ):
         search_s += time.perf_counter() - t_search
         deadline.check("candidate search")
-        cs = CandidateSet(
-            chunk.grasps,
-            chunk.closing,
-            inputs.prepared,
-            hand,
-            inputs.num_samples,
-            chunk.orientation,
-            {},
-            params.workers,
-        )
+        cs = inputs.candidate_set(chunk, hand, params.workers)
         chunk_images = cs.images(image_params)
         timings["images"] += cs.timings["images"]
         deadline.check("grasp images")
@@ -146,15 +142,8 @@ def run_detection(
         if keep_all:
             closing = closing.take(order, len(order))
             all_images = all_images[order]
-    cs = CandidateSet(
-        all_grasps,
-        closing,
-        inputs.prepared,
-        hand,
-        inputs.num_samples,
-        orientation,
-        timings,
-        params.workers,
+    cs = inputs.candidate_set(
+        CandidateChunk(all_grasps, closing, orientation), hand, params.workers, timings
     )
     seconds: dict[str, float | None] = {s: timings.get(s) for s in STAGES}
     seconds["total"] = time.perf_counter() - t0
