@@ -77,6 +77,13 @@ def test_one_short_round_end_to_end(services, tmp_path):
     assert set(rounds[0]["righted"]) <= set(rounds[0]["object_names"])
     assert summary["objects_righted"] == len(rounds[0]["righted"])
     assert 1 <= len(attempts) <= int(ROUND_ATTEMPTS)
+    # The run's manifest: its configuration, machine, versions, commit and detection model.
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    (run,) = manifest["invocations"]
+    assert run["config"]["seed"] == 5 and run["config"]["num_samples"] == 150
+    assert run["cpu"]["model"] and isinstance(run["cpu"]["isa"], list)
+    assert run["versions"]["pybullet"] and run["versions"]["torch"]
+    assert run["detection_model"].startswith("15-channel LeNet ")
     for a in attempts:
         assert a["outcome"] in ("success", "failure", "no_feasible_plan")
         assert set(a["seconds"]) >= {"robot_capture", "detection", "planner"}
