@@ -8,10 +8,11 @@ requests whose sizes are drawn from each field's edge values (points: 1 to the 2
 services accept, dense or spread out; samples: 1 to 20,000; orientations: 1 to 64; batches;
 grasps: up to 20,000; scenes of up to 20 objects; renders up to 1920 x 1080), each with a
 deadline of --deadline-s, alternately over gRPC and HTTP. Every answer must be a result or a
-refusal (INVALID_ARGUMENT, RESOURCE_EXHAUSTED, DEADLINE_EXCEEDED, FAILED_PRECONDITION); a
-server error (INTERNAL, UNKNOWN, HTTP 5xx other than 503/504) or a dead process counts
-against it. Prints the cases, answers by code, server errors, crashes and the process's idle
-and peak resident memory (VmHWM). Bounded: N cases, each with its deadline.
+refusal (INVALID_ARGUMENT, RESOURCE_EXHAUSTED, DEADLINE_EXCEEDED, FAILED_PRECONDITION, or
+UNAVAILABLE when the service sheds load); a server error (INTERNAL, UNKNOWN, HTTP 5xx other
+than 503/504) or a dead process counts against it. Prints the cases, answers by code, server
+errors, crashes and the process's idle and peak resident memory (VmHWM). Bounded: N cases,
+each with its deadline.
 """
 
 from __future__ import annotations
@@ -33,7 +34,15 @@ from graspd.processes import peak_rss_bytes, rss_bytes, service_process
 from graspd.rpc import GraspdError, ServiceClient
 from graspd.v1 import detection_pb2, joints_pb2, planning_pb2, robot_pb2
 
-REFUSALS = {"INVALID_ARGUMENT", "RESOURCE_EXHAUSTED", "DEADLINE_EXCEEDED", "FAILED_PRECONDITION"}
+# UNAVAILABLE is the services' load shedding (--max-in-flight calls already running or
+# waiting): a client whose call timed out leaves it running, so the next ones queue behind it.
+REFUSALS = {
+    "INVALID_ARGUMENT",
+    "RESOURCE_EXHAUSTED",
+    "DEADLINE_EXCEEDED",
+    "FAILED_PRECONDITION",
+    "UNAVAILABLE",
+}
 POINTS = [1, 1000, 50_000, 300_000, 2_000_000]
 SAMPLES = [1, 100, 1000, 5000, 20_000]
 ORIENTATIONS = [1, 8, 64]

@@ -177,3 +177,40 @@ def test_the_robot_under_its_heaviest_calls_stays_in_budget(service, robot_drive
     above = peak_rss_bytes(robot_svc.pid) - idle
     assert above < 1024 * 2**20, f"{above / 2**20:.0f} MiB above the idle robot"
     assert httpx.get(robot_svc.http_url + "/readyz", timeout=5).status_code == 200
+
+
+def test_calls_beyond_the_in_flight_limit_are_shed_before_parsing():
+    import threading
+
+    from services.planner.api import PlannerSettings
+    from services.planner.api import build_server as build_planner
+
+    srv = build_planner(PlannerSettings(grpc_port=0, http_port=0, max_in_flight=1))
+    try:
+        srv.start(wait_ready=True)
+        from graspd.client import PlannerClient
+        from graspd.v1 import planning_pb2
+
+        core_lock = srv.service.methods[0].handler.__self__.lock  # the planner's one lock
+        core_lock.acquire()  # the call in flight waits for the planner ...
+        first = {}
+
+        def in_flight() -> None:
+            with PlannerClient(srv.grpc_address) as c:
+                try:
+                    c.plan(planning_pb2.PlanGraspsRequest(), timeout_s=5)
+                except GraspdError as exc:
+                    first["code"] = exc.code
+
+        t = threading.Thread(target=in_flight)
+        t.start()
+        deadline = time.monotonic() + 5
+        while srv.calls_in_flight < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        with PlannerClient(srv.http_url) as c, pytest.raises(GraspdError) as info:
+            c.plan(planning_pb2.PlanGraspsRequest())  # ... so this one is shed
+        assert info.value.code == "UNAVAILABLE" and "in flight" in str(info.value)
+        core_lock.release()
+        t.join(10)
+    finally:
+        srv.stop(1.0)

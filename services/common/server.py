@@ -90,6 +90,9 @@ class ServerSettings(BaseSettings):
     # Working memory one call may use above the idle process (models loaded); a core that
     # cannot stay under it answers RESOURCE_EXHAUSTED naming the field that made it too big.
     max_request_memory_mb: float = Field(default=2048.0, gt=0.0)
+    # Calls running or waiting for a slot at once; more are UNAVAILABLE (retry) before their
+    # body is parsed, so waiting calls cannot hold unbounded memory.
+    max_in_flight: int = Field(default=16, ge=1)
 
 
 @dataclass(frozen=True)
@@ -331,12 +334,19 @@ class ServiceServer:
             # allocates. Light calls skip it: a full collection costs about 0.1 s.
             self._heavy_call_ended = False
             release_free_memory()
-        request = _parse(method.request_cls, body, json_body)
-        deadline = deadline.capped(self.settings.max_request_s)
-        t0 = time.monotonic()
         with self._in_flight_lock:
+            if self._in_flight >= self.settings.max_in_flight:
+                # Shed load before the body is parsed: every call waiting for a slot holds
+                # its decoded request, which the per-call budget does not count.
+                raise UnavailableError(
+                    f"{self.service.short_name} has {self._in_flight} calls in flight, its "
+                    f"limit (--max-in-flight); retry later"
+                )
             self._in_flight += 1
+        t0 = time.monotonic()
         try:
+            request = _parse(method.request_cls, body, json_body)
+            deadline = deadline.capped(self.settings.max_request_s)
             return method.handler(request, deadline)
         finally:
             with self._in_flight_lock:
