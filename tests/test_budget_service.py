@@ -185,11 +185,16 @@ def test_calls_beyond_the_in_flight_limit_are_shed_before_parsing():
     from services.planner.api import PlannerSettings
     from services.planner.api import build_server as build_planner
 
-    srv = build_planner(PlannerSettings(grpc_port=0, http_port=0, max_in_flight=1))
+    # A limit below any body: the first call is admitted (none in flight), the next is not.
+    srv = build_planner(PlannerSettings(grpc_port=0, http_port=0, max_in_flight_mb=1e-9))
     try:
         srv.start(wait_ready=True)
         from graspd.client import PlannerClient
-        from graspd.v1 import planning_pb2
+        from graspd.v1 import joints_pb2, planning_pb2
+
+        req = planning_pb2.PlanGraspsRequest(
+            joint_state=joints_pb2.JointState(positions_rad=[0.0] * 7)
+        )
 
         core_lock = srv.service.methods[0].handler.__self__.lock  # the planner's one lock
         core_lock.acquire()  # the call in flight waits for the planner ...
@@ -198,7 +203,7 @@ def test_calls_beyond_the_in_flight_limit_are_shed_before_parsing():
         def in_flight() -> None:
             with PlannerClient(srv.grpc_address) as c:
                 try:
-                    c.plan(planning_pb2.PlanGraspsRequest(), timeout_s=5)
+                    c.plan(req, timeout_s=5)
                 except GraspdError as exc:
                     first["code"] = exc.code
 
@@ -208,8 +213,9 @@ def test_calls_beyond_the_in_flight_limit_are_shed_before_parsing():
         while srv.calls_in_flight < 1 and time.monotonic() < deadline:
             time.sleep(0.01)
         with PlannerClient(srv.http_url) as c, pytest.raises(GraspdError) as info:
-            c.plan(planning_pb2.PlanGraspsRequest())  # ... so this one is shed
+            c.plan(req)  # ... so this one is shed
         assert info.value.code == "UNAVAILABLE" and "in flight" in str(info.value)
+        assert "--max-in-flight-mb" in str(info.value)
         core_lock.release()
         t.join(10)
     finally:

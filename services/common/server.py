@@ -90,9 +90,10 @@ class ServerSettings(BaseSettings):
     # Working memory one call may use above the idle process (models loaded); a core that
     # cannot stay under it answers RESOURCE_EXHAUSTED naming the field that made it too big.
     max_request_memory_mb: float = Field(default=2048.0, gt=0.0)
-    # Calls running or waiting for a slot at once; more are UNAVAILABLE (retry) before their
-    # body is parsed, so waiting calls cannot hold unbounded memory.
-    max_in_flight: int = Field(default=16, ge=1)
+    # Request bodies running or waiting for a slot at once; a call that would pass it is
+    # UNAVAILABLE (retry) before its body is parsed, so waiting calls cannot hold unbounded
+    # memory (their decoded copies take a few times their body).
+    max_in_flight_mb: float = Field(default=256.0, gt=0.0)
 
 
 @dataclass(frozen=True)
@@ -154,6 +155,7 @@ class ServiceServer:
         self.on_stop: Callable[[], None] | None = None  # releases the core (after draining)
         self._in_flight = 0
         self._in_flight_lock = threading.Lock()
+        self._in_flight_bytes = 0
         self._heavy_call_ended = False  # the last call over HEAVY_CALL_S: release its memory
         rps = settings.rate_limit_rps
         self._bucket = TokenBucket(rps, 2.0 * rps) if rps > 0 else None
@@ -334,15 +336,20 @@ class ServiceServer:
             # allocates. Light calls skip it: a full collection costs about 0.1 s.
             self._heavy_call_ended = False
             release_free_memory()
+        size = len(body)
+        cap = self.settings.max_in_flight_mb * MiB
         with self._in_flight_lock:
-            if self._in_flight >= self.settings.max_in_flight:
+            if self._in_flight_bytes and self._in_flight_bytes + size > cap:
                 # Shed load before the body is parsed: every call waiting for a slot holds
-                # its decoded request, which the per-call budget does not count.
+                # its decoded request, which the per-call budget does not count. A call is
+                # always admitted when none is in flight (max_message_bytes bounds it).
                 raise UnavailableError(
-                    f"{self.service.short_name} has {self._in_flight} calls in flight, its "
-                    f"limit (--max-in-flight); retry later"
+                    f"{self.service.short_name} holds {self._in_flight_bytes / MiB:.0f} MiB of "
+                    f"requests in flight; this one's {size / MiB:.1f} MiB would pass its "
+                    f"limit (--max-in-flight-mb {self.settings.max_in_flight_mb:g}): retry later"
                 )
             self._in_flight += 1
+            self._in_flight_bytes += size
         t0 = time.monotonic()
         try:
             request = _parse(method.request_cls, body, json_body)
@@ -351,6 +358,7 @@ class ServiceServer:
         finally:
             with self._in_flight_lock:
                 self._in_flight -= 1
+                self._in_flight_bytes -= size
             if time.monotonic() - t0 > HEAVY_CALL_S:
                 self._heavy_call_ended = True
                 release_free_memory()

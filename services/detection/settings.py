@@ -21,9 +21,6 @@ class DetectionSettings(ServerSettings):
     light_slots: int = 1
     light_max_samples: int = 100
     light_max_points: int = 50_000
-    # Calls running or waiting at once (server.py): each waiting one holds its decoded cloud
-    # (up to max_points), so fewer than the generic 16.
-    max_in_flight: int = 8
     max_points: int = 2_000_000
     precision: str = "auto"  # auto | float32 | bfloat16
     backend: str = "auto"  # auto | torch | openvino (services/detection/backends.py)
