@@ -63,3 +63,12 @@ def end_any_session(address: str) -> None:
         sid = client.state().session_id
         if sid:
             client.end_session(sid)
+
+
+def pytest_terminal_summary(terminalreporter, config) -> None:
+    """Name the random order's seed at the end, where `pytest -q` still shows it."""
+    seed = getattr(config.option, "randomly_seed", None)
+    if isinstance(seed, int):
+        terminalreporter.write_line(
+            f"test order: pytest-randomly seed {seed} (replay it with --randomly-seed={seed})"
+        )
