@@ -122,9 +122,8 @@ def run_detection(
     timings["candidates"] += search_s
     if classifier is not None and pending:
         classify(final=True)
-    if not grasps:  # no samples at all
+    if not grasps:  # a budgeted run with no samples (without one there is always a chunk)
         grasps, orientations = [Grasps.empty(cloud.frame_id)], [np.zeros(0, np.int64)]
-        images.append(np.zeros((0, num_channels(image_params.representation), 60, 60), np.uint8))
     all_grasps = Grasps.concatenate(grasps)
     orientation = np.concatenate(orientations)
     sizes = [len(g) for g in grasps]
