@@ -1,6 +1,8 @@
 # The three graspd services and the clutter-removal runner: `docker compose up`.
 # The same commands, ports and variables as `make demo` runs as local processes (README).
-# No Docker engine runs on the project's build machines, so this file is not exercised in CI.
+# No Docker engine runs on the project's build machines: CI validates this file against the
+# Compose Specification's JSON schema (scripts/static-checks.sh) but never starts it.
+# Each image installs only its role (docker/*.Dockerfile); Kubernetes: docker/k8s/.
 services:
   detection:
     build: { context: ., dockerfile: docker/detection.Dockerfile }
