@@ -3,7 +3,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint check bench clean
 
 $(STAMP): pyproject.toml
 	@bash scripts/system-deps.sh
@@ -21,6 +21,11 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+
+# Static checks of what no engine or cluster runs here: buf lint and breaking, hadolint,
+# compose.yaml's schema, the Kubernetes manifests (the script installs its own tools).
+check:
+	PYTHON=$(PYTHON) VENV=$(VENV) bash scripts/static-checks.sh
 
 bench: $(STAMP)
 	$(VENV)/bin/python -m benchmarks.detection --cloud ../shared/data/real-scans/table_mug.pcd --num-samples 500 --json
