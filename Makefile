@@ -5,10 +5,10 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint check bench clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml clients/python/pyproject.toml
 	@bash scripts/system-deps.sh
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/pip install -q -e '.[dev]'
+	$(VENV)/bin/pip install -q -e ./clients/python -e '.[dev]'
 	@touch $(STAMP)
 
 demo: $(STAMP)
@@ -28,7 +28,7 @@ check:
 	PYTHON=$(PYTHON) VENV=$(VENV) bash scripts/static-checks.sh
 
 bench: $(STAMP)
-	$(VENV)/bin/python -m benchmarks.detection --cloud ../shared/data/real-scans/table_mug.pcd --num-samples 500 --json
+	$(VENV)/bin/python -m benchmarks.detection --cloud examples/scans/table_mug.pcd --num-samples 500 --json
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from graspd.cli import add_viewpoint_argument
+from graspd.cli.arguments import add_viewpoint_argument
 from graspd.client import DetectionClient, GraspdError, build_detect_request
 from graspd.machine import benchmark_fields
 from graspd.processes import percentiles, service_process

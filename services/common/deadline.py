@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from services.common.errors import DeadlineExceededError
+from graspd.schema.errors import DeadlineExceededError
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 
 CATEGORIES = ("box", "cylinder", "other")
 

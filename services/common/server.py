@@ -47,7 +47,7 @@ from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from services.common.deadline import Deadline
-from services.common.errors import (
+from graspd.schema.errors import (
     InvalidArgumentError,
     RateLimitedError,
     ResourceExhaustedError,

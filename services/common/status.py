@@ -14,7 +14,7 @@ import grpc
 from google.protobuf import any_pb2, json_format
 from google.rpc import code_pb2, error_details_pb2, status_pb2
 
-from services.common.errors import (
+from graspd.schema.errors import (
     DeadlineExceededError,
     FailedPreconditionError,
     InvalidArgumentError,

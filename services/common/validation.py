@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 
 
 def as_array(value: object, field: str, dtype: type = np.float64) -> np.ndarray:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from graspd.v1 import detection_pb2
 from services.common.deadline import Deadline
-from services.common.errors import ResourceExhaustedError
+from graspd.schema.errors import ResourceExhaustedError
 from services.common.server import Method, ServiceDef
 from services.detection.detector import RESPONSE_BYTES_PER_GRASP, Detector
 from services.detection.wire import decode_request, encode_result

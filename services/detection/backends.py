@@ -32,7 +32,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 from services.detection.lenet import LeNet
 
 BACKENDS = ("torch", "openvino")

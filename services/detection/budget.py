@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.common.errors import ResourceExhaustedError
+from graspd.schema.errors import ResourceExhaustedError
 
 MiB = 1024 * 1024
 BYTES_PER_NEIGHBOUR = 16

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from services.common.deadline import NO_DEADLINE, Deadline
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 from services.detection.backends import (
     PRECISIONS,
     NetRunner,

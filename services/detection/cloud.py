@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 from services.common.validation import as_array, check_extent, points_array
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import open3d as o3d
 
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 
 
 def read_points(path: str | Path) -> np.ndarray:

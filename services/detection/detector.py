@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 import torch
 
 from services.common.deadline import NO_DEADLINE, Deadline
-from services.common.errors import (
+from graspd.schema.errors import (
     DeadlineExceededError,
     InvalidArgumentError,
     ResourceExhaustedError,

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from services.common.transforms import quaternions_from_rotations
+from graspd.schema.transforms import quaternions_from_rotations
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 from services.common.validation import positive, positive_int
 from services.detection.cloud import Box
 

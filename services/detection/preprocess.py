@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 from services.detection.cloud import ViewCloud
 from services.detection.params import CandidateParams
 from services.detection.visibility import VisibilityModel

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.common.transforms import orthonormal_basis_from_axis
+from graspd.schema.transforms import orthonormal_basis_from_axis
 
 
 @dataclass(frozen=True)

@@ -13,12 +13,12 @@ from dataclasses import replace
 import numpy as np
 from pydantic_settings import SettingsConfigDict
 
-from graspd import wire
+from graspd.schema import wire
 from graspd.v1 import grasp_pb2, joints_pb2, planning_pb2
 from services.common.deadline import Deadline
-from services.common.errors import DeadlineExceededError, InvalidArgumentError
+from graspd.schema.errors import DeadlineExceededError, InvalidArgumentError
 from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
-from services.common.transforms import quaternions_from_rotations
+from graspd.schema.transforms import quaternions_from_rotations
 from services.planner.inputs import GraspBatch
 from services.planner.params import PlannerParams, UtilityWeights
 from services.planner.planning import Planner, PlanResult
@@ -132,7 +132,7 @@ class PlannerCore:
         return q
 
     def plan(self, msg: planning_pb2.PlanGraspsRequest, deadline: Deadline):
-        from services.common.errors import ResourceExhaustedError
+        from graspd.schema.errors import ResourceExhaustedError
 
         if len(msg.grasps) > self.max_grasps:
             raise ResourceExhaustedError(

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 from services.planner.robot_model import default_urdf_path, parse_urdf
 
 ASSET = Path(__file__).with_name("assets") / "baxter_boxes.json"

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.common.errors import InvalidArgumentError
-from services.common.transforms import rotations_from_quaternions
+from graspd.schema.errors import InvalidArgumentError
+from graspd.schema.transforms import rotations_from_quaternions
 from services.common.validation import check_extent
 
 # A quaternion whose norm is off 1 by more than this is rejected, not normalized: a wrong norm

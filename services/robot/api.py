@@ -23,17 +23,17 @@ import numpy as np
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
-from graspd import wire
+from graspd.schema import wire
 from graspd.v1 import joints_pb2, point_cloud_pb2, robot_pb2
 from services.common.deadline import Deadline
-from services.common.errors import (
+from graspd.schema.errors import (
     DeadlineExceededError,
     FailedPreconditionError,
     InvalidArgumentError,
 )
 from services.common.objects import TEST_OBJECTS
 from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
-from services.common.transforms import quaternions_from_rotations
+from graspd.schema.transforms import quaternions_from_rotations
 from services.robot.settings import PhysicsSettings, SensorSettings, SensorSurface, SimSettings
 from services.robot.sim import GraspPlan, RobotSim, SimState
 

@@ -19,7 +19,7 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
-from services.common.transforms import quaternions_from_rotations, rotations_from_quaternions
+from graspd.schema.transforms import quaternions_from_rotations, rotations_from_quaternions
 from services.robot.baxter_urdf import processed_urdf
 
 ARM_JOINTS = ("right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1", "right_w2")

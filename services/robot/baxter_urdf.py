@@ -23,7 +23,7 @@ import re
 import sysconfig
 from pathlib import Path
 
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 
 PACKAGE_PREFIX = "package://example-robot-data/"
 URDF_RELATIVE = Path("robots/baxter_description/urdf/baxter.urdf")

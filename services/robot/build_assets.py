@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 from services.common.objects import TEST_OBJECTS, load_mesh
 from services.robot.object_models import (
     DECOMPOSED,

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 from services.common.objects import TEST_OBJECTS, ObjectInfo, load_mesh
 
 ASSETS_DIR = Path(__file__).resolve().parent / "assets"

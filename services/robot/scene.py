@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from services.common.transforms import rotations_from_quaternions
+from graspd.schema.transforms import rotations_from_quaternions
 from services.robot.object_models import ObjectModel
 from services.robot.settings import LayoutSettings, PhysicsSettings, PourSettings
 

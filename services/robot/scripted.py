@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from services.common.transforms import rotations_from_quaternions
+from graspd.schema.transforms import rotations_from_quaternions
 from services.robot.sim import GraspPlan, RobotSim
 
 PRE_GRASP_HEIGHT = 0.10

@@ -16,9 +16,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from graspd import wire
 from graspd.grasps import GraspSet
 from graspd.rpc import GraspdError, ServiceClient
+from graspd.schema import wire
 from graspd.v1 import (
     detection_pb2,
     geometry_pb2,

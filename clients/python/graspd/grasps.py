@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from graspd import wire
+from graspd.schema import wire
+from graspd.schema.transforms import rotations_from_quaternions
 from graspd.v1 import detection_pb2
-from services.common.transforms import rotations_from_quaternions
 
 
 @dataclass(frozen=True)

@@ -17,8 +17,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[3]  # the repository (services/ lives there)
-
 
 def machine() -> str:
     """The benchmarks' machine line: CPU model and instruction sets, CPUs, Python."""
@@ -138,7 +136,7 @@ def service_process(
     ]
     log = open(log_path, "a+b") if log_path else tempfile.TemporaryFile()
     proc = subprocess.Popen(
-        cmd, cwd=ROOT, env={**os.environ, **(env or {})}, stdout=log, stderr=subprocess.STDOUT
+        cmd, env={**os.environ, **(env or {})}, stdout=log, stderr=subprocess.STDOUT
     )
     url = f"http://127.0.0.1:{http_port}"
 

@@ -58,7 +58,7 @@ def render_grasps_png(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from services.common.files import write_atomic
+    from graspd.schema.files import write_atomic
 
     pts = np.asarray(points, dtype=np.float64)
     pts = pts[np.isfinite(pts).all(axis=1)]

@@ -7,6 +7,8 @@ from typing import ClassVar
 
 from google.protobuf.message import Message
 
+from graspd.schema.status import bad_request_field
+
 PROTOBUF = "application/x-protobuf"
 MAX_MESSAGE_BYTES = 100 * 1024 * 1024
 
@@ -46,8 +48,6 @@ class GrpcTransport:
 
     def call(self, method: str, request: Message, response_cls: type[Message], timeout_s):
         import grpc
-        from google.rpc import error_details_pb2
-        from grpc_status import rpc_status
 
         fn = self._calls.get(method)
         if fn is None:
@@ -60,15 +60,8 @@ class GrpcTransport:
         try:
             return fn(request, timeout=timeout_s, metadata=self.metadata)
         except grpc.RpcError as exc:
-            field = None
-            status = rpc_status.from_call(exc)
-            if status is not None:
-                for d in status.details:
-                    if d.Is(error_details_pb2.BadRequest.DESCRIPTOR):
-                        bad = error_details_pb2.BadRequest()
-                        d.Unpack(bad)
-                        if bad.field_violations:
-                            field = bad.field_violations[0].field
+            trailers = exc.trailing_metadata() if hasattr(exc, "trailing_metadata") else None
+            field = bad_request_field(trailers)
             raise GraspdError(exc.code().name, exc.details() or "", field) from None
 
     def close(self) -> None:

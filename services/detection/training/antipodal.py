@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 from services.common.validation import positive, positive_int
 from services.detection.grasps import Grasps
 from services.detection.hand import HandGeometry

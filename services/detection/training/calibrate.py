@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from services.common.errors import InvalidArgumentError
-from services.common.files import write_atomic
+from graspd.schema.errors import InvalidArgumentError
+from graspd.schema.files import write_atomic
 from services.detection.training.dataset import load_split
 
 PERCENTILES = (0.01, 99.99)

@@ -26,7 +26,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 from services.common.objects import ObjectInfo, load_mesh
 from services.detection.candidates import sample_grasp_candidates
 from services.detection.hand import HandGeometry

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from graspd.machine import machine_record
-from services.common.errors import InvalidArgumentError
+from graspd.schema.errors import InvalidArgumentError
 from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier
 from services.detection.training.dataset import load_split, view_range_text
 from services.detection.training.metrics import cluster_bootstrap, summary

@@ -20,8 +20,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from services.common.errors import InvalidArgumentError
-from services.common.files import write_atomic
+from graspd.schema.errors import InvalidArgumentError
+from graspd.schema.files import write_atomic
 from services.common.objects import ObjectInfo, load_mesh
 from services.detection.grasps import Grasps
 from services.detection.hand import HandGeometry
