@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 from services.detection.classifier import GraspClassifier
 from services.detection.training.dataset import LoadedData, load_split
 from services.detection.training.metrics import summary

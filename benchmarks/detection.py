@@ -1,6 +1,6 @@
 """Detection benchmark: stage timings on a point-cloud file.
 
-    python -m benchmarks.detection --cloud ../shared/data/real-scans/table_mug.pcd \\
+    python -m benchmarks.detection --cloud examples/scans/table_mug.pcd \\
         --num-samples 500 [--channels 15|12|3|kappler] [--viewpoint X Y Z ...] \\
         [--backend auto|torch|openvino] [--precision auto|float32|bfloat16] --json
 

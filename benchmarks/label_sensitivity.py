@@ -24,7 +24,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 from services.common.objects import load_mesh, resolve_object_set
 from services.detection.classifier import GraspClassifier
 from services.detection.grasps import Grasps

@@ -27,7 +27,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from graspd import wire
+from graspd.schema import wire
 from graspd.client import build_detect_request
 from graspd.machine import benchmark_fields
 from graspd.processes import peak_rss_bytes, rss_bytes, service_process

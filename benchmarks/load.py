@@ -1,7 +1,7 @@
 """Load test of the detection service: fixed-duration runs at several concurrencies over gRPC
 and HTTP, then two replicas behind gRPC client-side round-robin.
 
-    python -m benchmarks.load --cloud ../shared/data/real-scans/table_mug.pcd \\
+    python -m benchmarks.load --cloud examples/scans/table_mug.pcd \\
         [--levels 1,4,16] [--duration 30] [--num-samples 500] [--replicas 2] --json
 
 Loopback only; bounded: each level runs --duration seconds (at most 600) and every client

@@ -27,7 +27,7 @@ import numpy as np
 
 from benchmarks.planner_variants import first_attempt_grasps
 from graspd.clutter import ClutterConfig
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 from services.common.objects import TEST_OBJECTS
 from services.detection.detector import Detector
 from services.planner.params import PlannerParams

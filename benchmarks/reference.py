@@ -1,7 +1,7 @@
 """graspd beside the reference C++ implementation (atenpas/gpd) on the same cloud.
 
     python -m benchmarks.reference --gpd PATH/TO/gpd \\
-        --cloud ../shared/data/real-scans/table_mug.pcd --num-samples 500 [--threads 2] \\
+        --cloud examples/scans/table_mug.pcd --num-samples 500 [--threads 2] \\
         [--repeat 3] [--json]
 
 ``--gpd`` is the user's own checkout of atenpas/gpd with ``build/detect_grasps`` built in it

@@ -1,7 +1,7 @@
 """Detection service benchmark: latency and throughput over gRPC and HTTP against the same
 work in-process.
 
-    python -m benchmarks.service --cloud ../shared/data/real-scans/table_mug.pcd \\
+    python -m benchmarks.service --cloud examples/scans/table_mug.pcd \\
         --requests 20 --concurrency 1 [--num-samples 500] [--channels 15] --json
 
 The server runs as a child process (`python -m services.detection`, loopback, free ports), so

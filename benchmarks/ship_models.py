@@ -18,7 +18,7 @@ from pathlib import Path
 
 import torch
 
-from services.common.files import write_atomic
+from graspd.schema.files import write_atomic
 from services.detection.classifier import MODELS_DIR, sha256
 from services.detection.training.evaluate import evaluate
 

@@ -46,7 +46,7 @@ from graspd.client import (
 from graspd.machine import benchmark_fields
 from graspd.processes import percentiles, rss_bytes, service_process
 
-DEFAULT_CLOUD = Path(__file__).resolve().parents[1].parent / "shared/data/real-scans/table_mug.pcd"
+DEFAULT_CLOUD = Path(__file__).resolve().parents[1] / "examples" / "scans" / "table_mug.pcd"
 LIGHT_CLOUD = DEFAULT_CLOUD.with_name("krylon.pcd")
 MAX_DURATION_S = 1800.0
 
@@ -103,9 +103,9 @@ def detection_workload(args, server) -> tuple[list[Operation], list]:
 
 
 def planner_request():
-    from graspd import wire
+    from graspd.schema import wire
     from graspd.v1 import joints_pb2, planning_pb2
-    from services.common.transforms import quaternions_from_rotations
+    from graspd.schema.transforms import quaternions_from_rotations
     from services.planner.robot_model import joint_names
     from services.planner.scenes import box_grasps, tray_scene
 
