@@ -32,9 +32,9 @@ from google.protobuf.descriptor import FieldDescriptor
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
-from graspd.schema import wire
 from graspd.client import build_detect_request
 from graspd.processes import service_process
+from graspd.schema import wire
 from graspd.v1 import detection_pb2, joints_pb2, planning_pb2, robot_pb2
 
 SERVICES = {

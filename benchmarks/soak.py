@@ -104,8 +104,8 @@ def detection_workload(args, server) -> tuple[list[Operation], list]:
 
 def planner_request():
     from graspd.schema import wire
-    from graspd.v1 import joints_pb2, planning_pb2
     from graspd.schema.transforms import quaternions_from_rotations
+    from graspd.v1 import joints_pb2, planning_pb2
     from services.planner.robot_model import joint_names
     from services.planner.scenes import box_grasps, tray_scene
 

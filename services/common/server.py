@@ -46,7 +46,6 @@ from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from services.common.deadline import Deadline
 from graspd.schema.errors import (
     InvalidArgumentError,
     RateLimitedError,
@@ -54,6 +53,7 @@ from graspd.schema.errors import (
     UnauthenticatedError,
     UnavailableError,
 )
+from services.common.deadline import Deadline
 from services.common.metrics import ServiceMetrics
 from services.common.openapi import message_schemas
 from services.common.status import report_for

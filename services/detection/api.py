@@ -6,9 +6,9 @@ drift: the same decode (wire.py), the same core call, the same error mapping.
 
 from __future__ import annotations
 
+from graspd.schema.errors import ResourceExhaustedError
 from graspd.v1 import detection_pb2
 from services.common.deadline import Deadline
-from graspd.schema.errors import ResourceExhaustedError
 from services.common.server import Method, ServiceDef
 from services.detection.detector import RESPONSE_BYTES_PER_GRASP, Detector
 from services.detection.wire import decode_request, encode_result

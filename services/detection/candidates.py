@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from services.common.deadline import NO_DEADLINE, Deadline
 from graspd.schema.errors import InvalidArgumentError, ResourceExhaustedError
+from services.common.deadline import NO_DEADLINE, Deadline
 from services.detection.budget import DetectionBudget, MiB, split_by_cost
 from services.detection.cloud import GraspRegion, ViewCloud
 from services.detection.grasps import Grasps

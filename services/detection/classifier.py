@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from services.common.deadline import NO_DEADLINE, Deadline
 from graspd.schema.errors import InvalidArgumentError
+from services.common.deadline import NO_DEADLINE, Deadline
 from services.detection.backends import (
     PRECISIONS,
     NetRunner,

@@ -25,12 +25,12 @@ from dataclasses import dataclass, field, replace
 
 import torch
 
-from services.common.deadline import NO_DEADLINE, Deadline
 from graspd.schema.errors import (
     DeadlineExceededError,
     InvalidArgumentError,
     ResourceExhaustedError,
 )
+from services.common.deadline import NO_DEADLINE, Deadline
 from services.detection.budget import DetectionBudget
 from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier
 from services.detection.cloud import GraspRegion, ViewCloud

@@ -9,8 +9,8 @@ from dataclasses import fields as dc_fields
 import numpy as np
 
 from graspd.schema import wire
-from graspd.v1 import detection_pb2
 from graspd.schema.errors import InvalidArgumentError
+from graspd.v1 import detection_pb2
 from services.detection.cloud import Box, GraspRegion, ViewCloud
 from services.detection.detector import DetectRequest, DetectResult
 from services.detection.hand import HandGeometry

@@ -14,11 +14,11 @@ import numpy as np
 from pydantic_settings import SettingsConfigDict
 
 from graspd.schema import wire
+from graspd.schema.errors import DeadlineExceededError, InvalidArgumentError
+from graspd.schema.transforms import quaternions_from_rotations
 from graspd.v1 import grasp_pb2, joints_pb2, planning_pb2
 from services.common.deadline import Deadline
-from graspd.schema.errors import DeadlineExceededError, InvalidArgumentError
 from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
-from graspd.schema.transforms import quaternions_from_rotations
 from services.planner.inputs import GraspBatch
 from services.planner.params import PlannerParams, UtilityWeights
 from services.planner.planning import Planner, PlanResult

@@ -24,16 +24,16 @@ from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
 from graspd.schema import wire
-from graspd.v1 import joints_pb2, point_cloud_pb2, robot_pb2
-from services.common.deadline import Deadline
 from graspd.schema.errors import (
     DeadlineExceededError,
     FailedPreconditionError,
     InvalidArgumentError,
 )
+from graspd.schema.transforms import quaternions_from_rotations
+from graspd.v1 import joints_pb2, point_cloud_pb2, robot_pb2
+from services.common.deadline import Deadline
 from services.common.objects import TEST_OBJECTS
 from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
-from graspd.schema.transforms import quaternions_from_rotations
 from services.robot.settings import PhysicsSettings, SensorSettings, SensorSurface, SimSettings
 from services.robot.sim import GraspPlan, RobotSim, SimState
 

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from services.common.objects import TEST_OBJECTS
 from graspd.schema.transforms import quaternions_from_rotations
+from services.common.objects import TEST_OBJECTS
 from services.robot.baxter import PAD_GAP_CLOSED, PAD_GAP_OPEN
 from services.robot.object_models import DECOMPOSED, ObjectModel
 from services.robot.scene import SceneObject, body_transform, in_tray, settle

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from services.common.depth_noise import NoiseModel
 from graspd.schema.errors import InvalidArgumentError
+from services.common.depth_noise import NoiseModel
 from services.common.objects import TEST_OBJECTS
 from services.robot import baxter
 from services.robot.baxter import (

@@ -6,9 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.paths import ROOT
-from services.common.deadline import Deadline
 from graspd.schema.errors import DeadlineExceededError, ResourceExhaustedError
+from services.common.deadline import Deadline
 from services.detection.budget import DetectionBudget, split_by_cost
 from services.detection.candidates import candidate_chunks, search_inputs
 from services.detection.classifier import GraspClassifier
@@ -18,7 +17,6 @@ from services.detection.hand import HandGeometry
 from services.detection.params import CandidateParams
 from services.detection.pipeline import run_detection
 from tests.paths import SCANS
-
 
 
 @pytest.fixture(scope="module")

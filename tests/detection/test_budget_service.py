@@ -85,7 +85,6 @@ def test_a_batch_item_too_big_for_the_budget_is_named(small_budget_server, trans
 def test_a_light_request_is_answered_while_a_heavy_one_holds_the_slot():
     import threading
 
-    from tests.paths import ROOT
     from services.detection.cloud_files import read_points
 
     srv = build_server(
@@ -122,10 +121,10 @@ def test_a_light_request_is_answered_while_a_heavy_one_holds_the_slot():
 
 
 def test_the_planner_refuses_what_its_budget_cannot_hold_and_bounds_what_it_runs(service):
-    from graspd.schema import wire
     from graspd.client import PlannerClient
-    from graspd.v1 import joints_pb2, planning_pb2
+    from graspd.schema import wire
     from graspd.schema.transforms import quaternions_from_rotations
+    from graspd.v1 import joints_pb2, planning_pb2
     from services.planner.api import BYTES_PER_GRASP, BYTES_PER_POINT
     from services.planner.robot_model import joint_names, right_arm
     from services.planner.scenes import box_grasps, tray_scene

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
-from pathlib import Path
 
 import grpc
 import httpx
@@ -13,15 +12,15 @@ import pytest
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection_pb2, reflection_pb2_grpc
 
-from graspd.schema import wire
 from graspd.client import DetectionClient, GraspdError, build_detect_request
 from graspd.grasps import GraspSet
+from graspd.schema import wire
 from graspd.v1 import detection_pb2, point_cloud_pb2
 from services.detection.detector import Detector, DetectorConfig
 from services.detection.settings import DetectionSettings, build_server
 from services.detection.wire import decode_request, encode_result
-from tests.scenes import box_mesh, floor_scene, stereo_cloud
 from tests.paths import SCANS
+from tests.scenes import box_mesh, floor_scene, stereo_cloud
 
 SAMPLES = 40
 

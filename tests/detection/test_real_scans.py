@@ -3,7 +3,6 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +13,6 @@ from services.detection.cloud_files import read_points
 from services.detection.params import CandidateParams, ImageParams
 from services.detection.raycast import look_at_viewpoints
 from tests.paths import ROOT, SCANS
-
 
 
 @pytest.fixture(scope="module")

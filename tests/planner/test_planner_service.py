@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from graspd.schema import wire
 from graspd.client import PlannerClient
 from graspd.rpc import GraspdError
-from graspd.v1 import joints_pb2, planning_pb2
+from graspd.schema import wire
 from graspd.schema.transforms import quaternions_from_rotations
+from graspd.v1 import joints_pb2, planning_pb2
 from services.planner.api import PlannerSettings, build_server
 from services.planner.inputs import GraspBatch
 from services.planner.planning import plan_grasps

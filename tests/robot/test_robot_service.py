@@ -9,8 +9,8 @@ import pytest
 
 from graspd.client import RobotClient
 from graspd.rpc import GraspdError
-from graspd.v1 import joints_pb2, planning_pb2, robot_pb2
 from graspd.schema.wire import decode_point_cloud
+from graspd.v1 import joints_pb2, planning_pb2, robot_pb2
 from services.robot.scripted import topdown_grasp_on
 from tests.conftest import end_any_session
 

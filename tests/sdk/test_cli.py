@@ -124,9 +124,9 @@ def test_clutter_config_passes_the_floor_over_where_asked():
 
 
 def test_the_runner_passes_over_plans_close_to_a_failed_grasp():
-    from graspd.clutter import ClutterConfig, position_approach, first_untried
-    from graspd.v1 import planning_pb2
+    from graspd.clutter import ClutterConfig, first_untried, position_approach
     from graspd.schema.transforms import quaternions_from_rotations
+    from graspd.v1 import planning_pb2
 
     def plan(position, approach_deg):
         t = np.deg2rad(approach_deg)  # approach tilted about y from straight down
