@@ -26,4 +26,3 @@ def test_committed_stubs_are_regenerated(tmp_path):
         assert filecmp.cmp(path, mine, shallow=False), f"{mine} is stale: run scripts/gen_proto.py"
     extra = {p.name for p in committed.glob("*_pb2*.py*")} - {p.name for p in fresh}
     assert not extra, f"stubs of no .proto file: {sorted(extra)}"
-
