@@ -1,8 +1,8 @@
 """The planner's fast collision paths against the exact tests they stand in for, on random poses.
 
 Each fast path (gripper_sweep.GripperSweep, VoxelObstacles.hits, StaticObstacles, the
-one-rank-at-a-time solution tests of Planner) must give exactly the answer of the direct test:
-every sphere against every cube or box.
+one-rank-at-a-time solution tests of solutions.first_clear_rows) must give exactly the answer
+of the direct test: every sphere against every cube or box.
 """
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from services.planner import gripper
+from services.planner import gripper, solutions
+from services.planner.clearance import approach_samples
 from services.planner.collision import (
     ClosingRegions,
     StaticObstacles,
@@ -19,7 +20,7 @@ from services.planner.collision import (
     spheres_hit_spheres,
 )
 from services.planner.params import PlannerParams
-from services.planner.planning import _approach_samples, _flip_rot, _rank_within, default_planner
+from services.planner.planning import default_planner
 from services.planner.scenes import box_grasps, hand_rotation, tray_scene
 
 Q_NOW = np.array([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0])
@@ -28,6 +29,11 @@ Q_NOW = np.array([0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0])
 @pytest.fixture(scope="module")
 def planner():
     return default_planner()
+
+
+@pytest.fixture(scope="module")
+def clearance(planner):
+    return planner.clearance
 
 
 @pytest.fixture(scope="module")
@@ -64,41 +70,41 @@ def random_tool_poses(rng, scene, n):
 
 
 @pytest.mark.parametrize(("margin", "voxel_size"), [(0.0, 0.02), (0.004, 0.02), (0.0, 0.015)])
-def test_gripper_sweep_matches_every_sphere_at_every_sample(planner, scene, margin, voxel_size):
+def test_gripper_sweep_matches_every_sphere_at_every_sample(clearance, scene, margin, voxel_size):
     rng = np.random.default_rng(int(margin * 1e4) + int(voxel_size * 1e3))
     params = PlannerParams(collision_margin=margin, voxel_size=voxel_size)
     obstacles = VoxelObstacles(scene.points, voxel_size)
-    lo, hi, _ = planner.scene_obstacles(params)
+    lo, hi, _ = clearance.scene_obstacles(params)
     region_lo, region_hi = gripper.closing_region(
-        planner.dims.open_gap, 0.5 * voxel_size, planner.dims.palm_z
+        clearance.dims.open_gap, 0.5 * voxel_size, clearance.dims.palm_z
     )
     rot, pos = random_tool_poses(rng, scene, 400)
     args = (rot, pos, obstacles, region_lo, region_hi, lo, hi, params)
-    fast = planner._gripper_clear(*args)
-    exact = planner._gripper_clear_spheres(*args)
+    fast = clearance.gripper_clear(*args)
+    exact = clearance.gripper_clear_spheres(*args)
     assert np.array_equal(fast, exact), np.flatnonzero(fast != exact)
     # both answers occur, and so do the grid's undecided pairs
     assert 0.1 < fast.mean() < 0.9
-    no_scene = planner._gripper_clear(
+    no_scene = clearance.gripper_clear(
         rot, pos, obstacles, region_lo, region_hi, lo[:0], hi[:0], params
     )
     assert np.array_equal(
         no_scene,
-        planner._gripper_clear_spheres(
+        clearance.gripper_clear_spheres(
             rot, pos, obstacles, region_lo, region_hi, lo[:0], hi[:0], params
         ),
     )
 
 
-def test_gripper_sweep_on_poses_grazing_a_single_cube(planner):
+def test_gripper_sweep_on_poses_grazing_a_single_cube(clearance):
     """One voxel, gripper poses placed so that some sphere passes within a few mm of its cube:
     the grid's undecided band is exercised on every pose."""
     rng = np.random.default_rng(7)
     params = PlannerParams(voxel_size=0.02)
     point = np.array([[0.6, -0.3, 0.0]])
     obstacles = VoxelObstacles(point, 0.02)
-    sweep = planner.sweep(params)
-    back = _approach_samples(params)
+    sweep = clearance.sweep(params)
+    back = approach_samples(params)
     n = 600
     rot = random_rotations(rng, n)
     s = rng.integers(0, len(sweep.radii), n)
@@ -112,8 +118,8 @@ def test_gripper_sweep_on_poses_grazing_a_single_cube(planner):
     pos = centre - np.einsum("gij,gj->gi", rot, local)
     lo = hi = np.zeros((0, 3))
     region = (np.full(3, 1.0), np.full(3, -1.0))  # empty: no voxel left out
-    fast = planner._gripper_clear(rot, pos, obstacles, *region, lo, hi, params)
-    exact = planner._gripper_clear_spheres(rot, pos, obstacles, *region, lo, hi, params)
+    fast = clearance.gripper_clear(rot, pos, obstacles, *region, lo, hi, params)
+    exact = clearance.gripper_clear_spheres(rot, pos, obstacles, *region, lo, hi, params)
     assert np.array_equal(fast, exact)
     assert 0.05 < fast.mean() < 0.95
 
@@ -139,9 +145,9 @@ def test_voxel_hits_match_the_brute_force_test(scene):
     assert np.array_equal(obstacles.hits(centres, radii), obstacles.hits_brute(centres, radii))
 
 
-def test_static_obstacles_match_the_direct_tests(planner):
+def test_static_obstacles_match_the_direct_tests(clearance):
     rng = np.random.default_rng(2)
-    body = planner.body
+    body = clearance.body
     grid = StaticObstacles(body.box_lo, body.box_hi, body.sphere_centres, body.sphere_radii)
     n = 50_000
     centres = rng.uniform([-0.8, -0.8, -1.2], [0.8, 0.8, 1.2], (n, 3))
@@ -158,37 +164,41 @@ def test_static_obstacles_match_the_direct_tests(planner):
     assert not grid.hits(far, rng.uniform(0.0, 0.12, len(far))).any()
 
 
-def test_self_collision_blocks_match_every_sphere_pair(planner):
+def test_self_collision_blocks_match_every_sphere_pair(clearance):
     rng = np.random.default_rng(4)
-    arm = planner.arm
+    arm = clearance.arm
     q = rng.uniform(arm.lower, arm.upper, (5000, 7))
-    rots, poss = planner._frames(q)
-    spheres = planner._place_in(planner.self_set, rots, poss)
-    d = spheres[:, planner.pair_i] - spheres[:, planner.pair_j]
-    direct = (np.einsum("cpi,cpi->cp", d, d) <= planner.pair_reach2).any(axis=1)
-    assert np.array_equal(planner._self_hits(spheres, rots, poss), direct)
+    rots, poss = clearance.frames(q)
+    spheres = clearance.place_in(clearance.self_set, rots, poss)
+    d = spheres[:, clearance.pair_i] - spheres[:, clearance.pair_j]
+    direct = (np.einsum("cpi,cpi->cp", d, d) <= clearance.pair_reach2).any(axis=1)
+    assert np.array_equal(clearance.self_hits(spheres, rots, poss), direct)
     assert direct.any() and not direct.all()
 
 
 def test_solutions_tested_rank_by_rank_give_the_plans_of_testing_them_all(planner, scene):
-    """Planner._first_clear_rows against following and testing every candidate row."""
+    """solutions.first_clear_rows against following and testing every candidate row."""
     params = PlannerParams(max_solutions_per_grasp=3, max_follow_solutions=8)
     grasps = box_grasps(scene, 80, seed=5)
     rot = gripper.tool_rotations(grasps.rotations)
     pos = gripper.tool_positions(grasps.positions, grasps.rotations, params.pad_depth)
     ik = planner.ik(params.ik)
-    q, owner, branch, flip = planner.solutions_with_twins(ik, rot, pos)
+    q, owner, branch, flip = solutions.solutions_with_twins(planner.arm, ik, rot, pos)
     order = np.lexsort((np.linalg.norm(q - Q_NOW, axis=1), owner))
     q, owner, branch, flip = q[order], owner[order], branch[order], flip[order]
     first = np.searchsorted(owner, owner)
     keep = np.arange(len(owner)) - first < params.max_follow_solutions
     q, owner, branch, flip = q[keep], owner[keep], branch[keep], flip[keep]
     obstacles = VoxelObstacles(scene.points, params.voxel_size)
-    _, _, scene_grid = planner.scene_obstacles(params)
-    region_lo, region_hi = gripper.closing_region(planner.dims.open_gap, 0.01, planner.dims.palm_z)
+    clearance = planner.clearance
+    _, _, scene_grid = clearance.scene_obstacles(params)
+    region_lo, region_hi = gripper.closing_region(
+        clearance.dims.open_gap, 0.01, clearance.dims.palm_z
+    )
     regions = ClosingRegions(rot, pos, region_lo, region_hi)
     rows = np.arange(len(owner))
-    configs, ik_ok, clear = planner._first_clear_rows(
+    configs, ik_ok, clear = solutions.first_clear_rows(
+        clearance,
         ik,
         rot,
         pos,
@@ -204,10 +214,12 @@ def test_solutions_tested_rank_by_rank_give_the_plans_of_testing_them_all(planne
         params,
     )
     # all rows followed and the first max_solutions_per_grasp that follow tested
-    c_all, ok_all = planner._follow(ik, _flip_rot(rot[owner], flip), pos[owner], q, branch, params)
-    test = ok_all & (_rank_within(owner, ok_all) < params.max_solutions_per_grasp)
+    c_all, ok_all = solutions.follow(
+        planner.arm, ik, solutions.flip_rot(rot[owner], flip), pos[owner], q, branch, params
+    )
+    test = ok_all & (solutions.rank_within(owner, ok_all) < params.max_solutions_per_grasp)
     clear_all = np.zeros(len(rows), bool)
-    clear_all[test] = planner._configs_clear(
+    clear_all[test] = clearance.configs_clear(
         c_all[test], owner[test], obstacles, regions, scene_grid, params
     )
 
@@ -229,9 +241,9 @@ def test_solutions_tested_rank_by_rank_give_the_plans_of_testing_them_all(planne
     assert np.array_equal(reached, reached_all)
 
 
-def test_grid_refuses_a_margin_it_was_not_built_for(planner):
+def test_grid_refuses_a_margin_it_was_not_built_for(clearance):
     params = PlannerParams()
-    sweep = planner.sweep(params)
+    sweep = clearance.sweep(params)
     obstacles = VoxelObstacles(np.zeros((1, 3)), 0.02)
     rot = hand_rotation(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))[None]
     with pytest.raises(ValueError):
