@@ -2,7 +2,7 @@
 precision-recall curves on several held-out sets.
 
     python -m benchmarks.phase_plots --phases runs/phase1.pt runs/phase2.pt ... \\
-        --evals A=eval_a.json B=eval_b.json --out docs/results/section14.png
+        --evals A=eval_a.json B=eval_b.json --out results/classifier/section14.png
 
 --phases: the weights files in training order (their metadata beside them, WEIGHTS.json, or
 inside them); --evals: LABEL=FILE, each the output of `graspd evaluate --json`.

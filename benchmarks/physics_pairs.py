@@ -5,7 +5,7 @@
 
 Why: a whole clutter run diverges after the first attempt whose outcome differs, so two runs
 with different physics compare different scenes from then on, and their figures differ by
-several points for that alone (README, "How sure these figures are"). Here every plan is
+several points for that alone (docs/clutter.md, "How sure the figures are"). Here every plan is
 executed once per setting, each time on the scene poured again from its seed, so a difference
 is the physics' alone. In process, no services: per seed the robot simulation pours 3-10 test
 objects (the count and the objects drawn from the seed: trays at every stage of a round, not

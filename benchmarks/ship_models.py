@@ -57,7 +57,7 @@ def card(rows: list[dict], manifest: dict | None) -> str:
         "## Models",
         "",
         "Figures: `graspd evaluate` of the shipped file (bfloat16 where the CPU has it, as the",
-        "service runs it; float32 gives the same accuracy and RAHP, docs/results.md), with",
+        "service runs it; float32 gives the same accuracy and RAHP, docs/training.md), with",
         "95% intervals from resampling the views (in brackets).",
         "",
         "| file | channels | iterations | base lr | augmentation | train examples | "
@@ -77,16 +77,16 @@ def card(rows: list[dict], manifest: dict | None) -> str:
             lines += [
                 "",
                 f"{r['file']}: its {r['iterations']} iterations started from the weights of "
-                f"{r['init']}, not from random ones (docs/results.md says which run that was).",
+                f"{r['init']}, not from random ones (docs/training.md says which run that was).",
             ]
     lines += [
         "",
         "Solver: SGD, batch 64, momentum 0.9, weight decay 0.0005, Caffe's inv policy",
         "(gamma 0.0001, power 0.75), base learning rate per row: the paper's 0.00025, or",
         "Caffe's LeNet default 0.01 where the row says so (it learns far faster in the",
-        'iterations we can afford here; docs/results.md, section 4). Augmentation "mirror":',
+        'iterations we can afford here; docs/training.md). Augmentation "mirror":',
         "each example reflected along the gripper's two symmetry axes at random",
-        "(`graspd train --mirror`, docs/results.md section 5). Reproduce: docs/results.md.",
+        "(`graspd train --mirror`, docs/training.md). Reproduce: docs/training.md.",
         "",
     ]
     return "\n".join(lines)

@@ -123,7 +123,7 @@ class GraspClassifier:
 
         ``backend`` and ``precision`` "auto" (backends.resolve_backend): torch in bfloat16 where
         the CPU computes it natively (AMX or AVX512-BF16; scores within 0.004 of float32 and
-        the same recall at 99% precision, docs/results.md), else OpenVINO (int8 where the
+        the same recall at 99% precision, docs/training.md), else OpenVINO (int8 where the
         weights have a calibration file beside them, float32 otherwise) where it is
         installed, else torch in float32. ``device`` "auto" is CUDA where torch sees a GPU
         (torch only). ``concurrency``: how many callers may score at once (OpenVINO keeps
@@ -165,7 +165,7 @@ class GraspClassifier:
 
         ``mirror_average``: the mean of the probabilities of the image and of its reflections
         along the binormal, the hand axis and both (training/mirror.py: the same grasp in a
-        mirrored world, so the same label), at 4x the cost (docs/results.md, section 15)."""
+        mirrored world, so the same label), at 4x the cost (docs/training.md, mirror averaging)."""
         if images.ndim != 4 or images.shape[1] != self.net.channels:
             raise InvalidArgumentError(
                 "images",

@@ -4,7 +4,7 @@ Lifted, an object hangs from the pads; its weight's torque about the closing axi
 normal) is resisted only by the pads' torsional friction, while torque about the other axes
 meets the pads' faces. A long object gripped near one end (a clamp by its handle) pivots out
 between the pads: in the first 14 December clutter runs the large and extra-large clamps
-dropped 29 of 43 times. (Measured as a utility term it did not help yet: README, planner.)
+dropped 29 of 43 times. (Measured as a utility term it did not help: docs/planner.md.)
 
 The planner cannot see objects, so the lever arm is estimated on the cloud: the cloud is
 voxelized, the occupied voxels are split into connected segments, and a grasp's segment (the

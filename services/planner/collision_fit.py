@@ -4,7 +4,7 @@
 
 Every other collision element of Baxter's URDF is already a primitive (cylinders, boxes,
 spheres), which collision_model.py turns into spheres directly. The torso and pedestal are
-meshes, and their convex hulls are badly bloated (SIMULATION.md: a self-collision check with
+meshes, and their convex hulls are badly bloated (docs/robot.md: a self-collision check with
 the torso hull always reports the upper elbow; the pedestal hull reaches x 0.18-0.27 m at
 z -0.1 to -0.3 m where the real column stops at 0.16 m). So each mesh is cut into horizontal
 slabs (``SLAB`` thick), each slab gets the axis-aligned box of the mesh surface inside it, and

@@ -36,11 +36,11 @@ class Box:
 
 @dataclass(frozen=True)
 class SceneParams:
-    """Table and tray (SIMULATION.md's placement). The tray's 40 cm side runs along y."""
+    """Table and tray (the placement of docs/robot.md). The tray's 40 cm side runs along y."""
 
     table_top_z: float = -0.25
     # The table's extent only matters near the arm; its front edge stays at x >= 0.30
-    # (SIMULATION.md: the pedestal's hull reaches x 0.27 below the table top).
+    # (docs/robot.md: the pedestal's hull reaches x 0.27 below the table top).
     table_x: tuple[float, float] = (0.30, 1.30)
     table_y: tuple[float, float] = (-0.90, 0.90)
     table_thickness: float = 0.05
@@ -187,8 +187,8 @@ class PlannerParams:
     # (planning.Planner._closing_clear); the open fingers are checked either way.
     check_closing: bool = True
     # Wide finger slot: both finger origins 11.75 mm further out, which gives the 30.0-71.7 mm
-    # pad gap of SIMULATION.md with the pads as true cylinders (as the robot service loads
-    # them; SIMULATION.md's 12.75 mm was measured on the pads' mesh hulls, 1 mm fatter a side).
+    # pad gap of docs/robot.md with the pads as true cylinders (as the robot service loads
+    # them; docs/robot.md's 12.75 mm was measured on the pads' mesh hulls, 1 mm fatter a side).
     finger_slot_offset: float = 0.01175
     # Straight approach from the pre-grasp: the gripper is tested every approach_step along it,
     # the arm at approach_arm_samples evenly spaced poses (pre-grasp ... grasp).

@@ -1,6 +1,6 @@
 """Synthetic, seeded tray scenes for the planner's tests and benchmark (no simulator needed).
 
-Boxes of graspable widths stand in the tray of SIMULATION.md; the cloud samples the tray floor
+Boxes of graspable widths stand in the tray of docs/robot.md; the cloud samples the tray floor
 and the boxes' tops and sides; grasps are GPD-convention hands on the boxes: top-down (approach
 -z) and tilted or side approaches, closing across a 3-7 cm side, with the pads' centre 1.5 cm
 below the top (top-down) or at mid-height (side).

@@ -8,7 +8,7 @@ keyed by a hash of the source and of the edits, has:
 - absolute mesh paths;
 - both finger joints' origins moved 11.75 mm outward, the wide slot: a pad gap of 30.0-71.7 mm
   between the pads' true cylinders (loaded with URDF_USE_IMPLICIT_CYLINDER), the paper's 3-7 cm.
-  shared/docs/SIMULATION.md moved them 12.75 mm, measured on the pads' mesh approximation,
+  docs/robot.md ("The gripper") moves them 12.75 mm, measured on the pads' mesh approximation,
   which is 1 mm fatter each side; with true cylinders that gives 32.0-73.7 mm (tests check it);
 - an inertial on the empty ``base`` link (silences a warning; the base is fixed);
 - optionally no ``<visual>`` elements: pybullet loads it in ~0.04 s instead of ~1.3 s. Physics

@@ -2,7 +2,7 @@
 
 Motion: joint-space moves streamed to pybullet's position controllers every step (gains 0.2 /
 1.0, forces at the URDF efforts, the arm's weight compensated as Baxter's own controller does:
-Baxter.compensate_gravity; shared/docs/SIMULATION.md measured under 0.1 mm of tracking error
+Baxter.compensate_gravity; docs/robot.md's simulation settings: under 0.1 mm of tracking error
 near home, but without compensation the 50 N m shoulder saturated out over the tray's far
 side and the hand sagged up to 19 cm below its path), on a cubic (smoothstep) profile timed
 so that no joint exceeds its URDF velocity limit; the approach and the lift are further

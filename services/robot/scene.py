@@ -3,7 +3,7 @@
 The protocol (the paper's clutter table): the objects are put into a box above the tray,
 shaken, poured and left to settle. Here the box is a 25 cm cube whose floor is 10 cm above the
 tray's floor, made of two dynamic bodies held by fixed constraints: the four walls, and the
-floor (shared/docs/SIMULATION.md: a static body moved by resetting its pose does not push
+floor (docs/robot.md, "Pouring": a static body moved by resetting its pose does not push
 objects; a dynamic one moved through its constraint does). The objects are dropped in from
 non-overlapping spots, the box is shaken on a horizontal circle, the floor is removed (this
 kept 50 of 50 objects in the tray over 5 seeds, where tilting kept 42), and once the pile has

@@ -1,8 +1,8 @@
 """Every number the simulated robot runs on, in one place (frozen dataclasses, SI units).
 
 Frames: Baxter's ``base`` frame (x forward, y left, z up). The physics values are the ones
-shared/docs/SIMULATION.md measured to hold the test objects (10/10 trials with +-1 cm and +-10
-deg perturbations); change them only with a new measurement.
+measured to hold the test objects (docs/robot.md, "Simulation settings and why": 10/10 trials
+with +-1 cm and +-10 deg perturbations); change them only with a new measurement.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ class PhysicsSettings:
 
 @dataclass(frozen=True)
 class LayoutSettings:
-    """Where the table, tray and bin are; reachable top-down by the right arm (SIMULATION.md)."""
+    """Where the table, tray and bin are; reachable top-down by the right arm (docs/robot.md)."""
 
     table_top_z: float = -0.25
     table_center_xy: tuple[float, float] = (0.70, -0.45)
@@ -208,10 +208,10 @@ class SensorSettings:
     # parts. Seeing the parts was meant to stop GPD planning on a surface the pads never
     # reach (the large clamp was 30 of the active benchmark's 39 drops), but on seed 1 it
     # lowered grasp success from 75% to 69% passive and from 78% to 68% active (clearance
-    # 77% -> 79%, 83% -> 82%; docs/clutter/*_collision_surface): grasps that closed with
-    # no object between both pads rose from 5 to 13 and from 17 to 57, in one replayed
-    # round 13 times on the large clamp, the fingers closing to their 30 mm stop with one
-    # pad touching it. So the sensors see the mesh, as real ones see the object.
+    # 77% -> 79%, 83% -> 82%; results/clutter/*_collision_surface, docs/clutter.md): grasps
+    # that closed with no object between both pads rose from 5 to 13 and from 17 to 57, in one
+    # replayed round 13 times on the large clamp, the fingers closing to their 30 mm stop with
+    # one pad touching it. So the sensors see the mesh, as real ones see the object.
     surface: SensorSurface = "visual"
 
     def __post_init__(self) -> None:

@@ -1,6 +1,6 @@
 """Active sensing's fusion: depth frames into a TSDF (open3d ``t.geometry.VoxelBlockGrid``).
 
-``ScalableTSDFVolume`` returns no points in open3d 0.20.0 (shared/docs/DEPENDENCIES.md), so the
+``ScalableTSDFVolume`` returns no points in open3d 0.20.0 (docs/dependencies.md), so the
 tensor VoxelBlockGrid is used, on the CPU, with a small ``block_count`` (each 8^3 block of
 tsdf + weight is 4 kB; 50k blocks took 1.6 GB). The cloud is the TSDF's zero crossing.
 

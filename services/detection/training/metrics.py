@@ -81,7 +81,7 @@ def cluster_bootstrap(
     Why clusters: the candidates of one view share its cloud, its noise and its object, so
     they are not independent draws; the views are (each its own direction and noise seed).
     RAHP at 99% precision rests on the few negatives scored highest, so it swings far more
-    than accuracy (10-15 points between evaluations during training, docs/results.md)."""
+    than accuracy (10-15 points between evaluations during training, docs/training.md)."""
     y = labels.astype(bool)
     _, inv = np.unique(clusters, return_inverse=True)
     k = int(inv.max()) + 1 if len(inv) else 0

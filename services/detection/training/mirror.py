@@ -56,7 +56,7 @@ def mirror_images(images: torch.Tensor, representation: str, axis: int) -> torch
 
 def _mirrored(src: np.ndarray, representation: str, axis: int) -> np.ndarray:
     # Channel by channel in numpy: torch's list indexing, clones and int16 arithmetic on uint8
-    # took 50-220 ms a batch of 64 when timed beside a training run, this 9 ms (results.md, 13).
+    # took 50-220 ms a batch of 64 when timed beside a training run, this 9 ms.
     if axis not in (1, 2):
         raise ValueError("only the binormal (1) and the hand axis (2) are symmetric")
     invert, rows, cols = _plan(representation, axis)

@@ -12,7 +12,7 @@ The network trains in channels-last layout, and with ``precision`` "bfloat16" (t
 "auto" picks it where the CPU computes it natively) its convolutions and inner products run
 under bfloat16 autocast while the weights, the optimizer and the loss stay float32. On this
 project's 2-core machines a step takes 45 ms instead of 155 (benchmarks/training_step.py;
-docs/results.md, section 13).
+docs/performance.md, "Training").
 """
 
 from __future__ import annotations
