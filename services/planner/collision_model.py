@@ -11,7 +11,7 @@ Where the geometry comes from (the URDF of example-robot-data 6.0.0):
   fingertip pad cylinders, the same way (a box becomes a row along its longest edge with the
   radius of its cross-section's half diagonal). The fingers are placed open, in the wide
   finger slot (both finger joint origins moved outward by ``finger_slot_offset``, 11.75 mm,
-  as SIMULATION.md describes for the 3-7 cm range). These spheres are expressed in the
+  as docs/robot.md describes for the 3-7 cm range). These spheres are expressed in the
   ``right_gripper`` (tool) frame, so a gripper pose alone places them.
 - Static body: the torso and pedestal meshes as the slab boxes of assets/baxter_boxes.json
   (collision_fit.py; their convex hulls are bloated), the two head collision spheres, and the

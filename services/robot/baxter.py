@@ -7,7 +7,7 @@ value 0 is closed (pad gap 30.0 mm in the wide slot), 0.020833 m each way is ope
 IK: pybullet's damped-least-squares ``calculateInverseKinematics`` on a robot of its own in a
 separate client (so solving never disturbs a running scene), with limits, ranges and rest
 poses, in several passes that clip to the limits and restart from the last solution: one call
-leaves up to 4 mm; 8 passes bring it under 2 mm (shared/docs/SIMULATION.md).
+leaves up to 4 mm; 8 passes bring it under 2 mm (docs/robot.md, "Where the tray goes").
 """
 
 from __future__ import annotations
