@@ -72,3 +72,10 @@ def pytest_terminal_summary(terminalreporter, config) -> None:
         terminalreporter.write_line(
             f"test order: pytest-randomly seed {seed} (replay it with --randomly-seed={seed})"
         )
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """A test that starts services through the ``service`` fixture starts processes."""
+    for item in items:
+        if "service" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.processes)

@@ -12,6 +12,8 @@ PARENT = """
 import os, sys, time
 from services.detection.parallel import process_pool
 
+pytestmark = pytest.mark.processes  # starts child processes
+
 pool = process_pool(1)
 fut = pool.submit(os.getpid)
 print(fut.result(), flush=True)

@@ -14,6 +14,8 @@ from services.detection.params import CandidateParams, ImageParams
 from services.detection.raycast import look_at_viewpoints
 from tests.paths import ROOT, SCANS
 
+pytestmark = pytest.mark.processes  # starts child processes
+
 
 @pytest.fixture(scope="module")
 def table_mug():

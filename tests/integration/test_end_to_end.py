@@ -17,6 +17,8 @@ import pytest
 from graspd.clutter import read_results
 from graspd.processes import service_process
 
+pytestmark = pytest.mark.processes
+
 ROUND_ATTEMPTS = "3"
 
 
@@ -69,7 +71,14 @@ def _bench(services, out, rounds, scenario="passive"):
 def test_one_short_round_end_to_end(services, tmp_path):
     out = subprocess.run(_bench(services, tmp_path, 1), capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
-    summary = json.loads(out.stdout.strip().splitlines()[-1])
+    # --json alone: standard output is one JSON document (progress went to standard error),
+    # so `graspd bench clutter ... --json | python -m json.tool` works.
+    summary = json.loads(out.stdout)
+    assert "round 0 attempt 0:" in out.stderr
+    tool = subprocess.run(
+        [sys.executable, "-m", "json.tool"], input=out.stdout, capture_output=True, text=True
+    )
+    assert tool.returncode == 0 and json.loads(tool.stdout) == summary
     records = read_results(tmp_path / "results.jsonl")
     attempts = [r for r in records if r["type"] == "attempt"]
     rounds = [r for r in records if r["type"] == "round"]
@@ -110,6 +119,14 @@ def test_one_short_round_end_to_end(services, tmp_path):
         "failures",
     }
     assert (tmp_path / "summary.png").read_bytes()[:4] == b"\x89PNG"
+    # Resuming into this folder with another seed would mix two runs: refused, naming it,
+    # before any round is played.
+    other = _bench(services, tmp_path, 1)
+    other[other.index("--seed") + 1] = "6"
+    refused = subprocess.run(other, capture_output=True, text=True, timeout=120)
+    assert refused.returncode != 0 and refused.stdout == ""
+    assert "seed" in refused.stderr and "seed=5" in refused.stderr, refused.stderr
+    assert read_results(tmp_path / "results.jsonl") == records
 
 
 def test_killed_runner_resumes_without_losing_or_repeating(services, tmp_path):

@@ -14,6 +14,8 @@ from tests.paths import ROOT
 
 FAILING_TEST = """
 import os
+
+pytestmark = pytest.mark.processes  # starts child processes
 from pathlib import Path
 
 

@@ -10,11 +10,14 @@ from contextlib import contextmanager
 
 import grpc
 import numpy as np
+import pytest
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
 from graspd.client import DetectionClient
 from graspd.processes import service_process
 from tests.scenes import box_mesh, stereo_cloud
+
+pytestmark = pytest.mark.processes  # starts child processes
 
 
 @contextmanager

@@ -11,6 +11,8 @@ import pytest
 from services.detection.settings import DetectionSettings, build_server
 from tests.paths import ROOT
 
+pytestmark = pytest.mark.processes  # starts child processes
+
 NODE_DIR = ROOT / "clients" / "node"
 
 

@@ -5,7 +5,6 @@ benchmarks print."""
 from __future__ import annotations
 
 import os
-import platform
 import socket
 import subprocess
 import sys
@@ -19,10 +18,10 @@ import numpy as np
 
 
 def machine() -> str:
-    """The benchmarks' machine line: CPU model and instruction sets, CPUs, Python."""
-    from graspd.machine import cpu_line
+    """The benchmarks' machine line (graspd.schema.machine.machine_line)."""
+    from graspd.schema.machine import machine_line
 
-    return f"{cpu_line()}, {platform.machine()}, Python {platform.python_version()}"
+    return machine_line()
 
 
 def percentiles(seconds: list[float]) -> dict[str, float | None]:

@@ -41,6 +41,10 @@ class GrpcTransport:
             options.append(("grpc.lb_policy_name", "round_robin"))
             if not address.startswith("ipv4:"):
                 address = "ipv4:" + address
+        elif address.startswith("dns:"):
+            # A name with several addresses (a headless Kubernetes Service, docker/k8s/):
+            # round-robin over all of them, not every call to the first.
+            options.append(("grpc.lb_policy_name", "round_robin"))
         self.channel = grpc.insecure_channel(address, options=options)
         self.service = service_full_name
         self.metadata = metadata

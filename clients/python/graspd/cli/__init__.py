@@ -17,7 +17,6 @@ go to standard error.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 
 from graspd.cli import bench, demo, detect
@@ -44,8 +43,3 @@ def main(argv: list[str] | None = None) -> int:
     except InvalidArgumentError as exc:
         print(f"graspd: error: {exc}", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":
-    os.environ.setdefault("PYTHONUNBUFFERED", "1")
-    sys.exit(main())

@@ -174,8 +174,12 @@ def run_clutter(config, progress: Progress):
 
 def cmd_bench_clutter(args: argparse.Namespace) -> int:
     from graspd.clutter import summary_png
+    from graspd.clutter.records import check_resumable, config_record
 
     out = Path(args.out)
+    # The settings first: a run that may not resume here is refused before any service is
+    # looked for or started.
+    check_resumable(out, config_record(clutter_config(args)))
     with ExitStack() as stack:
         if args.start_services:
             note(f"starting the detection, planner and robot services (logs in {out / 'logs'})")
@@ -227,7 +231,7 @@ def _recorded_run(folder: str, field: str) -> list[dict]:
 
 def _pooled_runs(folders: list[str], field: str) -> list[dict]:
     """The records of one or more runs, refused when two of them recorded the same round."""
-    from graspd.clutter_stats import check_disjoint
+    from graspd.clutter.stats import check_disjoint
 
     runs = {folder: _recorded_run(folder, field) for folder in folders}
     check_disjoint(runs)
@@ -252,7 +256,7 @@ def cmd_bench_summarize(args: argparse.Namespace) -> int:
 
 
 def cmd_bench_compare(args: argparse.Namespace) -> int:
-    from graspd.clutter_stats import paired_difference, round_totals
+    from graspd.clutter.stats import paired_difference, round_totals
 
     diff = paired_difference(
         round_totals(_pooled_runs(args.a.split(","), "a")),

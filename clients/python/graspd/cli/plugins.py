@@ -38,8 +38,14 @@ def register_plugins(sub: argparse._SubParsersAction, hooks: dict) -> None:
 
 
 def _add_missing(sub: argparse._SubParsersAction, name: str, extra: str) -> None:
-    p = sub.add_parser(name, help=f"(not installed: needs the services' {extra!r} extra)")
-    p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    # No option prefix: whatever follows the command is taken as is, to be refused below.
+    p = sub.add_parser(
+        name,
+        help=f"(not installed: needs the services' {extra!r} extra)",
+        prefix_chars="\0",
+        add_help=False,
+    )
+    p.add_argument("rest", nargs="*", help=argparse.SUPPRESS)
 
     def missing(args: argparse.Namespace) -> int:
         raise SystemExit(

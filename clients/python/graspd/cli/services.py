@@ -13,11 +13,14 @@ CONNECT_S = 3.0
 
 
 def unreachable(addresses: dict[str, str], timeout_s: float = CONNECT_S) -> list[str]:
-    """The names of the services that do not accept a connection within timeout_s."""
+    """The names of the services that do not accept a connection within timeout_s (all
+    waited for at once)."""
+    import time
+
     import grpc
     import httpx
 
-    down = []
+    down, waiting = [], {}
     for name, address in addresses.items():
         if address.startswith(("http://", "https://")):
             try:
@@ -26,19 +29,22 @@ def unreachable(addresses: dict[str, str], timeout_s: float = CONNECT_S) -> list
                 down.append(name)
             continue
         channel = grpc.insecure_channel(address)
+        waiting[name] = (channel, grpc.channel_ready_future(channel))
+    deadline = time.monotonic() + timeout_s
+    for name, (channel, ready) in waiting.items():
         try:
-            grpc.channel_ready_future(channel).result(timeout=timeout_s)
+            ready.result(timeout=max(0.0, deadline - time.monotonic()))
         except grpc.FutureTimeoutError:
             down.append(name)
         finally:
             channel.close()
-    return down
+    return [n for n in addresses if n in down]
 
 
 def services_missing_message(addresses: dict[str, str], down: list[str]) -> str:
     tried = ", ".join(f"{name} at {addresses[name]}" for name in down)
     return (
-        f"graspd: error: no service answers: {tried} (waited {CONNECT_S:.0f} s for each). "
+        f"graspd: error: no service answers: {tried} (waited {CONNECT_S:.0f} s). "
         "Start them (python -m services.detection, python -m services.planner, "
         "python -m services.robot; docs/deployment.md), give their addresses with "
         "--detection/--planner/--robot, or pass --start-services to start local ones"

@@ -16,9 +16,9 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from graspd.machine import machine_record
 from graspd.schema.errors import InvalidArgumentError
 from graspd.schema.files import write_atomic
+from graspd.schema.machine import machine_record
 
 MANIFEST = "manifest.json"
 RESULTS = "results.jsonl"

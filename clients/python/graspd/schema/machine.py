@@ -90,6 +90,11 @@ def git_commit(root: str | Path | None = None) -> str | None:
     return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
+def machine_line() -> str:
+    """The benchmarks' machine line: CPU model and instruction sets, CPUs, Python."""
+    return f"{cpu_line()}, {platform.machine()}, Python {platform.python_version()}"
+
+
 def machine_record() -> dict:
     """cpu_info, versions and the commit together: the "machine" of a record's manifest."""
     return {"cpu": cpu_info(), "versions": versions(), "commit": git_commit()}
@@ -98,10 +103,8 @@ def machine_record() -> dict:
 def benchmark_fields() -> dict:
     """The fields every benchmark's JSON carries about its machine: "machine" (one line),
     "cpu" (cpu_info), "versions" and the "commit" it ran at."""
-    from graspd.processes import machine
-
     return {
-        "machine": machine(),
+        "machine": machine_line(),
         "cpu": cpu_info(),
         "versions": versions(),
         "commit": git_commit(),

@@ -1,0 +1,205 @@
+"""numpy <-> protobuf for the graspd.v1 messages, shared by the SDK and the services so that a
+field is encoded and decoded in one place.
+
+Point clouds are packed little-endian records (PointCloud.fields / point_stride_bytes), decoded
+with one np.frombuffer; grasps are small and go field by field.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from graspd.schema.errors import InvalidArgumentError
+from graspd.v1 import geometry_pb2, grasp_pb2, point_cloud_pb2
+
+DataType = point_cloud_pb2.PointField.DataType
+_NUMPY_OF = {
+    DataType.DATA_TYPE_FLOAT32: np.dtype("<f4"),
+    DataType.DATA_TYPE_FLOAT64: np.dtype("<f8"),
+    DataType.DATA_TYPE_UINT8: np.dtype("u1"),
+    DataType.DATA_TYPE_UINT16: np.dtype("<u2"),
+    DataType.DATA_TYPE_UINT32: np.dtype("<u4"),
+    DataType.DATA_TYPE_INT32: np.dtype("<i4"),
+}
+_DATATYPE_OF = {v: k for k, v in _NUMPY_OF.items()}
+XYZ = ("x", "y", "z")
+NORMALS = ("normal_x", "normal_y", "normal_z")
+
+
+def vector3(v: Sequence[float]) -> geometry_pb2.Vector3:
+    return geometry_pb2.Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def from_vector3(m: geometry_pb2.Vector3) -> np.ndarray:
+    return np.array([m.x, m.y, m.z], dtype=np.float64)
+
+
+def vectors_from(msgs: Iterable[geometry_pb2.Vector3]) -> np.ndarray:
+    return np.array([[m.x, m.y, m.z] for m in msgs], dtype=np.float64).reshape(-1, 3)
+
+
+def pose(position: Sequence[float], quaternion_xyzw: Sequence[float]) -> geometry_pb2.Pose:
+    q = quaternion_xyzw
+    return geometry_pb2.Pose(
+        position=vector3(position),
+        orientation=geometry_pb2.Quaternion(
+            x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])
+        ),
+    )
+
+
+def quaternion_from(m: geometry_pb2.Quaternion) -> np.ndarray:
+    return np.array([m.x, m.y, m.z, m.w], dtype=np.float64)
+
+
+def grasp_messages(
+    positions: np.ndarray,
+    quaternions_xyzw: np.ndarray,
+    widths: np.ndarray,
+    scores: np.ndarray,
+    sample_points: np.ndarray | None = None,
+) -> list[grasp_pb2.Grasp]:
+    """Grasp messages for N grasps given as arrays (positions and sample points (N, 3),
+    quaternions (N, 4) x, y, z, w)."""
+    out = []
+    for i in range(len(positions)):
+        g = grasp_pb2.Grasp(
+            pose=pose(positions[i], quaternions_xyzw[i]),
+            width_m=float(widths[i]),
+            score=float(scores[i]),
+        )
+        if sample_points is not None:
+            g.sample_point.CopyFrom(vector3(sample_points[i]))
+        out.append(g)
+    return out
+
+
+def encode_point_cloud(
+    points: np.ndarray,
+    normals: np.ndarray | None = None,
+    camera_index: np.ndarray | None = None,
+    frame_id: str = "",
+    dtype: str = "float32",
+) -> point_cloud_pb2.PointCloud:
+    """Pack (N, 3) points (+ optional (N, 3) normals and (N,) camera indices)."""
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise InvalidArgumentError("points", f"must have shape (N, 3), got {pts.shape}")
+    n = len(pts)
+    ftype = np.dtype("<f4") if dtype == "float32" else np.dtype("<f8")
+    names: list[str] = list(XYZ)
+    formats: list[np.dtype] = [ftype] * 3
+    columns: list[np.ndarray] = [pts[:, 0], pts[:, 1], pts[:, 2]]
+    if normals is not None:
+        nrm = np.asarray(normals, dtype=np.float64)
+        if nrm.shape != (n, 3):
+            raise InvalidArgumentError("normals", f"must have shape ({n}, 3), got {nrm.shape}")
+        names += NORMALS
+        formats += [ftype] * 3
+        columns += [nrm[:, 0], nrm[:, 1], nrm[:, 2]]
+    if camera_index is not None:
+        idx = np.asarray(camera_index)
+        if idx.shape != (n,):
+            raise InvalidArgumentError("camera_index", f"must have shape ({n},), got {idx.shape}")
+        if n and (idx.min() < 0 or not np.issubdtype(idx.dtype, np.integer)):
+            raise InvalidArgumentError("camera_index", "must hold non-negative integers")
+        names.append("camera_index")
+        formats.append(np.dtype("u1") if (n == 0 or idx.max() < 256) else np.dtype("<u4"))
+        columns.append(idx)
+    record = np.dtype({"names": names, "formats": formats})
+    packed = np.empty(n, dtype=record)
+    for name, col in zip(names, columns, strict=True):
+        packed[name] = col
+    return point_cloud_pb2.PointCloud(
+        frame_id=frame_id,
+        point_count=n,
+        point_stride_bytes=record.itemsize,
+        fields=[
+            point_cloud_pb2.PointField(
+                name=name,
+                offset_bytes=record.fields[name][1],
+                data_type=_DATATYPE_OF[record.fields[name][0]],
+            )
+            for name in names
+        ],
+        data=packed.tobytes(),
+    )
+
+
+def decode_point_cloud(
+    msg: point_cloud_pb2.PointCloud, field: str = "cloud", max_points: int | None = None
+) -> dict[str, np.ndarray]:
+    """Columns by name (float64 for x/y/z/normals, int64 for camera_index).
+
+    Checks what a reader must check before trusting the bytes and names the field at fault:
+    the length against point_count and stride, every field inside the stride, x/y/z present.
+    """
+    from graspd.schema.errors import ResourceExhaustedError
+
+    fields = {}
+    for i, f in enumerate(msg.fields):
+        if f.data_type not in _NUMPY_OF:
+            raise InvalidArgumentError(
+                f"{field}.fields[{i}].data_type", "is unspecified or unknown"
+            )
+        if f.name in fields:
+            raise InvalidArgumentError(f"{field}.fields[{i}].name", f"{f.name!r} appears twice")
+        fields[f.name] = (i, f.offset_bytes, _NUMPY_OF[f.data_type])
+    for name in XYZ:
+        if name not in fields:
+            raise InvalidArgumentError(f"{field}.fields", f"has no {name!r} field")
+        if fields[name][2].kind != "f":
+            raise InvalidArgumentError(
+                f"{field}.fields[{fields[name][0]}].data_type",
+                f"{name!r} must be float32 or float64",
+            )
+    packed_size = max(off + dt.itemsize for _, off, dt in fields.values())
+    stride = msg.point_stride_bytes or packed_size
+    for name, (i, off, dt) in fields.items():
+        if off + dt.itemsize > stride:
+            raise InvalidArgumentError(
+                f"{field}.fields[{i}].offset_bytes",
+                f"field {name!r} ends at byte {off + dt.itemsize}, past the stride of {stride}",
+            )
+    size = len(msg.data)
+    if size % stride:
+        raise InvalidArgumentError(
+            f"{field}.data", f"length {size} is not a multiple of the point stride ({stride} bytes)"
+        )
+    count = size // stride
+    if msg.point_count and msg.point_count != count:
+        raise InvalidArgumentError(
+            f"{field}.point_count",
+            f"is {msg.point_count} but data holds {count} points of {stride} bytes",
+        )
+    if count == 0:
+        raise InvalidArgumentError(f"{field}.data", "holds no points")
+    if max_points is not None and count > max_points:
+        raise ResourceExhaustedError(
+            f"{field}.point_count", f"{count} points exceed this server's limit of {max_points}"
+        )
+    record = np.dtype(
+        {
+            "names": list(fields),
+            "formats": [dt for _, _, dt in fields.values()],
+            "offsets": [off for _, off, _ in fields.values()],
+            "itemsize": stride,
+        }
+    )
+    arr = np.frombuffer(msg.data, dtype=record, count=count)
+    out: dict[str, np.ndarray] = {
+        "points": np.stack([arr[n].astype(np.float64) for n in XYZ], axis=1)
+    }
+    if all(n in fields for n in NORMALS):
+        out["normals"] = np.stack([arr[n].astype(np.float64) for n in NORMALS], axis=1)
+    if "camera_index" in fields:
+        i, _, dt = fields["camera_index"]
+        col = arr["camera_index"]
+        if dt.kind == "f":
+            raise InvalidArgumentError(
+                f"{field}.fields[{i}].data_type", "'camera_index' must be an integer type"
+            )
+        out["camera_index"] = col.astype(np.int64)
+    return out
