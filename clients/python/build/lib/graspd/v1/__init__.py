@@ -1,1 +1,0 @@
-"""Generated protobuf/gRPC stubs of proto/graspd/v1 (scripts/gen_proto.py)."""
