@@ -117,25 +117,6 @@ class Grasps:
         """(N, 4) orientation as (x, y, z, w)."""
         return quaternions_from_rotations(self.rotations)
 
-    def poses(self) -> np.ndarray:
-        """(N, 4, 4) homogeneous transforms T_frame_hand."""
-        t = np.tile(np.eye(4), (len(self), 1, 1))
-        t[:, :3, :3] = self.rotations
-        t[:, :3, 3] = self.positions
-        return t
-
-    def transformed(self, transform: np.ndarray, frame_id: str | None = None) -> Grasps:
-        """Apply a 4 x 4 rigid transform T_new_old to the whole batch."""
-        r, t = transform[:3, :3], transform[:3, 3]
-        return Grasps(
-            self.positions @ r.T + t,
-            np.einsum("ij,njk->nik", r, self.rotations),
-            self.widths.copy(),
-            self.scores.copy(),
-            self.sample_points @ r.T + t,
-            self.frame_id if frame_id is None else frame_id,
-        )
-
     def with_scores(self, scores: np.ndarray) -> Grasps:
         return Grasps(
             self.positions,
@@ -145,8 +126,3 @@ class Grasps:
             self.sample_points,
             self.frame_id,
         )
-
-    def sorted_by_score(self) -> Grasps:
-        """Best first; unscored (NaN) grasps go last in their original order."""
-        key = np.where(np.isnan(self.scores), -np.inf, self.scores)
-        return self[np.argsort(-key, kind="stable")]

@@ -76,7 +76,6 @@ class HandSearchResult:
     grasps: Grasps
     closing: ClosingRegionPoints
     orientation: np.ndarray  # (N,) orientation index of each candidate
-    pairs_evaluated: int
 
 
 def orientation_angles(count: int) -> np.ndarray:
@@ -120,7 +119,7 @@ def search_hands(
         empty = ClosingRegionPoints(
             np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3), np.float32)
         )
-        return HandSearchResult(Grasps.empty(frame_id), empty, np.zeros(0, np.int64), 0)
+        return HandSearchResult(Grasps.empty(frame_id), empty, np.zeros(0, np.int64))
 
     fw, od, hd = hand.finger_width, hand.outer_diameter, hand.depth
     ihw = hand.inner_half_width
@@ -275,4 +274,4 @@ def search_hands(
         [ex[inside] - b_pair[g_in], ey[inside] - final_yc[g_in], ez[inside]], axis=1
     ).astype(np.float32)
     closing = ClosingRegionPoints(candidate_of_pair[g_in], ep[inside].astype(np.int64), local)
-    return HandSearchResult(grasps, closing, k_sel.astype(np.int64), n_pairs)
+    return HandSearchResult(grasps, closing, k_sel.astype(np.int64))

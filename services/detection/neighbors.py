@@ -14,17 +14,9 @@ class NeighborIndex:
         self._fixed: dict[float, o3c.nns.NearestNeighborSearch] = {}
         self._hybrid: o3c.nns.NearestNeighborSearch | None = None
 
-    def within(self, queries: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-        """All points within ``radius`` of each query, unsorted.
-
-        Returns (indices, query_of_index): flat arrays, one entry per (query, neighbour) pair,
-        grouped by query in order.
-        """
-        idx, counts = self.within_grouped(queries, radius)
-        return idx, np.repeat(np.arange(len(queries)), counts)
-
     def within_grouped(self, queries: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-        """Like ``within`` but returns (indices, neighbours per query)."""
+        """All points within ``radius`` of each query, unsorted: (indices, neighbours per
+        query), the indices grouped by query in order."""
         if len(queries) == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
         nns = self._fixed.get(radius)

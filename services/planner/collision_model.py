@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -36,17 +35,8 @@ from services.planner.robot_model import ArmModel, CollisionShape, Urdf
 ASSET = Path(__file__).with_name("assets") / "baxter_boxes.json"
 TOOL_FRAME = 7
 
-# Self-collision groups: 0..6 = the links moved by joint j (F_j), 7 = the gripper.
-GROUP_NAMES = (
-    "upper_shoulder",
-    "lower_shoulder",
-    "upper_elbow",
-    "lower_elbow",
-    "upper_forearm",
-    "lower_forearm",
-    "wrist",
-    "gripper",
-)
+# Self-collision groups: 0..6 = the links moved by joint j (F_j): upper shoulder, lower
+# shoulder, upper elbow, lower elbow, upper forearm, lower forearm, wrist; 7 = the gripper.
 # Arm groups checked against the static body (torso, pedestal, head, left shoulder). The upper
 # and lower shoulder sit on the torso's arm mount and touch it in every configuration.
 GROUPS_VS_BODY = (2, 3, 4, 5, 6, 7)
@@ -69,7 +59,7 @@ class SphereSet:
     centres: np.ndarray  # (S, 3) in the frame named by ``frame``
     radii: np.ndarray  # (S,)
     frame: np.ndarray  # (S,) 0..6 = F0..F6, 7 = tool
-    group: np.ndarray  # (S,) GROUP_NAMES index
+    group: np.ndarray  # (S,) self-collision group (GROUP_PAIRS)
     part: tuple[str, ...]  # (S,) link name, for messages and tests
 
     def __len__(self) -> int:
@@ -92,7 +82,6 @@ class BodyModel:
 
     box_lo: np.ndarray  # (B, 3) axis-aligned boxes
     box_hi: np.ndarray  # (B, 3)
-    box_names: tuple[str, ...]
     sphere_centres: np.ndarray  # (K, 3)
     sphere_radii: np.ndarray  # (K,)
 
@@ -195,12 +184,11 @@ def _is_right_arm(urdf: Urdf, arm: ArmModel, link: str) -> bool:
 def body_model(arm: ArmModel, asset: Path = ASSET) -> BodyModel:
     """Torso and pedestal boxes (asset), head spheres and the left upper shoulder (URDF)."""
     data = json.loads(asset.read_text())
-    lo, hi, names = [], [], []
-    for link, boxes in data["boxes"].items():
+    lo, hi = [], []
+    for boxes in data["boxes"].values():
         for b in boxes:
             lo.append(b["lo"])
             hi.append(b["hi"])
-            names.append(link)
     urdf = arm.urdf
     centres, radii = [], []
     for link in ("collision_head_link_1", "collision_head_link_2", "left_upper_shoulder"):
@@ -212,14 +200,7 @@ def body_model(arm: ArmModel, asset: Path = ASSET) -> BodyModel:
             c, r = spheres_for_shape(shape)
             centres.append(c @ t[:3, :3].T + t[:3, 3])
             radii.append(r)
-    return BodyModel(
-        np.array(lo), np.array(hi), tuple(names), np.concatenate(centres), np.concatenate(radii)
-    )
-
-
-@lru_cache(maxsize=4)
-def default_models(arm: ArmModel, finger_slot_offset: float = 0.01175):
-    return arm_spheres(arm, 1.0, finger_slot_offset), body_model(arm)
+    return BodyModel(np.array(lo), np.array(hi), np.concatenate(centres), np.concatenate(radii))
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,6 @@ from graspd.schema.errors import InvalidArgumentError
 from services.common.validation import positive, positive_int
 from services.planner.robot_model import ArmModel
 
-_TWO_PI = 2.0 * np.pi
 # "a cos + b sin = k" with |k| / hypot(a, b) up to 1 + tol still has a (clipped) root. Passes
 # that still carry the w0-w1 offset error take the lenient bound: near full stretch the
 # approximate Q can lie just out of reach while the true one does not. The last pass is exact.
@@ -46,7 +45,6 @@ _EXACT = 1e-9
 # How much a ratio can still fall per metre the wrist point Q has yet to move (|u| / r is
 # about 6 per metre for Baxter's elbow equation; 50 leaves room).
 _RATIO_PER_METRE = 50.0
-_DEBUG = False
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import itertools
 import os
 import sys
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -221,7 +221,6 @@ class ArmModel:
     base_to_first: np.ndarray  # (4, 4)
     origins: np.ndarray  # (7, 4, 4)
     tool: np.ndarray  # (4, 4)
-    link_names: tuple[str, ...] = field(default=())  # child link of each joint
 
     @property
     def dof(self) -> int:
@@ -259,7 +258,6 @@ def load_arm(
         base_to_first,
         np.stack(origins),
         tool,
-        tuple(urdf.joints[n].child for n in joint_names),
     )
 
 

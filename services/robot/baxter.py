@@ -95,12 +95,6 @@ class Baxter:
         self.arm_link_masses = np.array(
             [pb.getDynamicsInfo(self.body, j, physicsClientId=client)[0] for j in self.arm_links]
         )
-        # Links of the right hand: everything from the wrist out (for the collision check).
-        self.hand_links = {
-            self.link_index[n]
-            for n in self.link_index
-            if n.startswith(("right_wrist", "right_hand", "right_gripper", "r_gripper"))
-        }
 
     # --- state -------------------------------------------------------------------------------
     def arm_positions(self) -> np.ndarray:

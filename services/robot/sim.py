@@ -133,7 +133,7 @@ class RobotSim:
         self._sim_time = 0.0
         self.objects: list[SceneObject] = []
         self.home = self._solve_home()
-        self.active_joints, self.active_targets = self._solve_active_trajectory()
+        self.active_joints = self._solve_active_trajectory()
         cam = s.sensors.camera
         target = self.tray_target
         self.static_cameras = [
@@ -192,7 +192,7 @@ class RobotSim:
             raise RuntimeError(f"home pose over the bin unreachable ({err * 1000:.1f} mm)")
         return q
 
-    def _solve_active_trajectory(self) -> tuple[np.ndarray, np.ndarray]:
+    def _solve_active_trajectory(self) -> np.ndarray:
         """Arm joints (F, 7) putting the wrist sensor along its line, aimed at the tray."""
         sens = self.settings.sensors
         target = self.tray_target
@@ -214,7 +214,7 @@ class RobotSim:
                 raise RuntimeError(f"active sensing pose unreachable ({err * 1000:.1f} mm)")
             joints.append(q)
             seed = q
-        return np.array(joints), eyes
+        return np.array(joints)
 
     def _build(self, names: Sequence[str], seed: int | None = None, right: bool = False) -> None:
         s = self.settings
