@@ -37,8 +37,14 @@ def test_the_sdk_installs_alone_and_light(tmp_path, python):
     venv = tmp_path / "venv"
     subprocess.run([python, "-m", "venv", str(venv)], check=True, timeout=120)
     py = venv / "bin" / "python"
+    # From a copy: setuptools builds in the source folder, which must stay clean.
+    sdk = shutil.copytree(
+        ROOT / "clients" / "python",
+        tmp_path / "sdk",
+        ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"),
+    )
     pip = subprocess.run(
-        [str(py), "-m", "pip", "install", "-q", str(ROOT / "clients" / "python")],
+        [str(py), "-m", "pip", "install", "-q", str(sdk)],
         capture_output=True,
         text=True,
         timeout=600,
