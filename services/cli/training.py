@@ -237,7 +237,13 @@ def cmd_train(args: argparse.Namespace) -> int:
         precision=args.precision,
         device=args.device,
     )
-    meta = train(data, args.out, args.channels, solver, test, args.init, progress=not args.quiet)
+    record = {
+        "data": str(args.data),
+        "views": None if views is None else [views.start, views.stop - 1],
+    }
+    meta = train(
+        data, args.out, args.channels, solver, test, args.init, not args.quiet, record=record
+    )
     last = meta["curve"][-1] if meta["curve"] else {}
     _emit(
         args,

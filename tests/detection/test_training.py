@@ -1,5 +1,6 @@
 """A tiny end-to-end pass of the training pipeline: generate, resume, train, resume, evaluate."""
 
+import hashlib
 import json
 
 import h5py
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from graspd.schema.errors import InvalidArgumentError
 from services.common.objects import (
     CATEGORIES,
     TEST_OBJECTS,
@@ -161,6 +163,15 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     more = SolverParams(iterations=9, batch_size=16, checkpoint_every=3, eval_every=3)
     resumed = train(data, weights, "15", more, test, progress=False)
     assert [p["iteration"] for p in resumed["curve"]] == [3, 6, 9]  # continued, not restarted
+    # The run's manifest beside the weights: its settings, machine and the weights' sha256.
+    sidecar = json.loads(weights.with_name(weights.name + ".json").read_text())
+    assert sidecar["weights_sha256"] == hashlib.sha256(weights.read_bytes()).hexdigest()
+    assert sidecar["solver"]["iterations"] == 9 and sidecar["machine"]["cpu"]["model"]
+    # A checkpoint resumes only under its own settings: another learning rate is refused.
+    other = SolverParams(iterations=12, batch_size=16, base_lr=0.01, checkpoint_every=3)
+    with pytest.raises(InvalidArgumentError) as info:
+        train(data, weights, "15", other, test, progress=False)
+    assert info.value.field == "base_lr"
     from graspd.cli import main
 
     assert main(["evaluate", "--weights", str(weights), "--data", str(out), "--json"]) == 0

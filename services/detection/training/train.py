@@ -17,6 +17,7 @@ docs/performance.md, "Training").
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import time
@@ -27,6 +28,9 @@ import numpy as np
 import torch
 from torch import nn
 
+from graspd.schema.errors import InvalidArgumentError
+from graspd.schema.files import write_atomic
+from graspd.schema.machine import machine_record
 from services.detection.backends import TorchRunner, resolve_device
 from services.detection.classifier import GraspClassifier, resolve_precision
 from services.detection.lenet import LeNet
@@ -95,8 +99,12 @@ def train(
     test: LoadedData | None = None,
     init_weights: str | Path | None = None,
     progress: bool = True,
+    record: dict | None = None,
 ) -> dict:
-    """Train (or resume) and write the weights file ``out``. Returns its metadata."""
+    """Train (or resume) and write the weights file ``out``. Returns its metadata, which the
+    sidecar ``out.json`` holds too with ``record`` (e.g. the data folder), the machine and the
+    weights' sha256: the run's manifest. A checkpoint resumes only under the settings it was
+    started with (``RESUMABLE_SOLVER`` may change)."""
     from tqdm import tqdm
 
     solver = solver or SolverParams()
@@ -132,6 +140,7 @@ def train(
     mirror_rng = np.random.default_rng([solver.seed, 1])
     if ckpt_path.exists():
         ck = torch.load(ckpt_path, map_location="cpu", weights_only=False)
+        check_resumable(ck, solver, len(data.labels), ckpt_path)
         net.load_state_dict(ck["model"])
         opt.load_state_dict(ck["optimizer"])
         state = TrainState(**ck["state"])
@@ -203,6 +212,8 @@ def train(
                     "mirror_rng": mirror_rng.bit_generator.state,
                     "order": order,
                     "pos": pos,
+                    "solver": asdict(solver),
+                    "train_examples": len(data.labels),
                 },
                 ckpt_path,
             )
@@ -232,5 +243,39 @@ def train(
         },
         out,
     )
-    out.with_name(out.name + ".json").write_text(json.dumps(meta, indent=1))
+    sidecar = {
+        **meta,
+        **(record or {}),
+        "weights_sha256": hashlib.sha256(out.read_bytes()).hexdigest(),
+        "machine": machine_record(),
+    }
+    write_atomic(out.with_name(out.name + ".json"), json.dumps(sidecar, indent=1))
     return meta
+
+
+# Solver settings a resumed run may change: how long it runs, how often it reports, where.
+RESUMABLE_SOLVER = frozenset(
+    {"iterations", "checkpoint_every", "eval_every", "eval_examples", "device"}
+)
+
+
+def check_resumable(ck: dict, solver: SolverParams, examples: int, ckpt_path: Path) -> None:
+    """Refuse a checkpoint made under other settings or on other data (a checkpoint from
+    before checkpoints recorded them is taken as it is)."""
+    before = ck.get("solver")
+    if before is None:
+        return
+    now = asdict(solver)
+    for key in now:
+        if key not in RESUMABLE_SOLVER and before.get(key) != now[key]:
+            raise InvalidArgumentError(
+                key,
+                f"{ckpt_path} was trained with {key}={before.get(key)!r}, this run has "
+                f"{now[key]!r}; resume with the same settings or choose another --out",
+            )
+    if ck.get("train_examples", examples) != examples:
+        raise InvalidArgumentError(
+            "data",
+            f"{ckpt_path} was trained on {ck['train_examples']} examples, this data has "
+            f"{examples}; resume on the same data or choose another --out",
+        )
