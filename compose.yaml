@@ -1,5 +1,5 @@
 # The three graspd services and the clutter-removal runner: `docker compose up`.
-# The same commands, ports and variables as `make demo` runs as local processes (README).
+# The same commands, ports and variables as `make demo` runs as local processes (docs/deployment.md).
 # No Docker engine runs on the project's build machines: CI validates this file against the
 # Compose Specification's JSON schema (scripts/static-checks.sh) but never starts it.
 # Each image installs only its role (docker/*.Dockerfile); Kubernetes: docker/k8s/.

@@ -1,7 +1,7 @@
 # graspd detection service: the SDK and the services' `detection` extra, nothing else.
 # Build from the repository root:
 #   docker build -f docker/detection.Dockerfile -t graspd-detection .
-# Same command, ports and variables as the local demo (README): python -m services.detection.
+# Same command, ports and variables as the local processes (docs/deployment.md): python -m services.detection.
 FROM python:3.11-slim
 
 # open3d needs libgomp and libusb at import time (scripts/system-deps.sh does the same locally).

@@ -1,7 +1,7 @@
 # graspd planner service: the SDK and the services' `planner` extra, nothing else.
 # Build from the repository root:
 #   docker build -f docker/planner.Dockerfile -t graspd-planner .
-# Same command, ports and variables as the local demo (README): python -m services.planner.
+# Same command, ports and variables as the local processes (docs/deployment.md): python -m services.planner.
 # The planner needs no system library beyond the base image (no open3d, no torch).
 FROM python:3.11-slim
 

@@ -1,7 +1,7 @@
 # graspd robot service: the SDK and the services' `robot` extra, nothing else.
 # Build from the repository root:
 #   docker build -f docker/robot.Dockerfile -t graspd-robot .
-# Same command, ports and variables as the local demo (README): python -m services.robot.
+# Same command, ports and variables as the local processes (docs/deployment.md): python -m services.robot.
 FROM python:3.11-slim
 
 # open3d needs libgomp and libusb at import time (scripts/system-deps.sh does the same locally).

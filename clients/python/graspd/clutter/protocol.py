@@ -76,22 +76,16 @@ class ClutterConfig:
     max_grasps: int = 300
     # Score each candidate as the mean over its grasp image and the image's three mirror
     # images (the detection service's mirror_average: 4x the classify stage). Off by default
-    # (measured in docs/results.md, section 15).
+    # (measured: docs/training.md, "Mirror averaging at test time").
     mirror_average: bool = False
     # The hand GPD searches for: the one the shipped networks were trained with (GPD's default:
     # 1 cm fingers, 12 cm outer diameter, 6 cm deep, 2 cm high, 1 cm initial bite), since the
     # grasp images are the closing region scaled to the unit cube and a 9 cm hand (GPD's
-    # Baxter configuration) shows the network images 4/3 larger than any it learnt from.
+    # Baxter configuration) would show the network images 4/3 larger than any it learnt from.
     # Baxter's width range comes from the aperture filter instead, so that the best max_grasps
-    # are grasps the gripper can make: the paper's 3-7 cm, asked of the planner too. (4 cm
-    # until the pads had torsional friction: before, 2 of 21 grasps measured 3-4 cm wide held
-    # in trial rounds, long thin objects pivoting out between two point contacts; with it,
-    # lone bananas held 15 of 16 grasps, most of them 3.1-4.0 cm.) 3.4-6.6 cm (4 mm inside
-    # the pads' 30.0-71.7 mm gap at either end) was measured too: in
-    # docs/clutter/passive_gelatin_box, active_floor_sampled and the two *_previous_net runs,
-    # grasps measured 3.0-3.4 cm held 35 of 60 and 6.6-7.0 cm 46 of 71, those between 536 of
-    # 626, but over whole runs the narrower range did not pay (README: the plans it removed
-    # were on objects whose other grasps failed about as often).
+    # are grasps the gripper can make: the paper's 3-7 cm, asked of the planner too (narrower
+    # ranges were measured and did not pay: docs/clutter.md, "The runner's choices and the
+    # evidence").
     min_aperture_m: float = 0.03
     max_aperture_m: float = 0.07
     hand: tuple[tuple[str, float], ...] = (
@@ -105,30 +99,28 @@ class ClutterConfig:
     # service's sample_above_plane_m), on the attempts above_plane says: "always", "never",
     # "after_no_plan" (the attempts that follow one without a feasible plan) or "auto":
     # always in the active scenario, never in the passive one. The wrist sensor sees the
-    # floor everywhere: in full trays the floor is 51-63% of its cloud and 28-42% of the
-    # waist sensors', more as the tray empties, and a sample on it yields no grasp. Measured
-    # on seed 1 (README): active clearance rose, passive grasp success fell (the extra grasps
-    # went to objects the floor-sampled run had left alone) with no gain in clearance.
+    # floor everywhere (half its cloud in a full tray, more as it empties), and a sample on
+    # it yields no grasp; passing the floor over helps the active scenario and not the
+    # passive one (docs/clutter.md).
     sample_above_plane_m: float = 0.01
     above_plane: str = "auto"
     max_attempts: int = 30
     no_grasp_limit: int = 3
     # After an attempt with no feasible plan, the next may sample this many times more
     # candidates (2: 500, 1,000, 2,000), since the scene has not changed. Off (1) by default:
-    # measured on the passive benchmark (seed 1, 15 rounds), the attempts at 1,000 and 2,000
-    # samples held 11 of 35 grasps (those at 500: 97 of 144), so the tray's leftovers were
-    # cleared a little further (72% instead of 70%) at the cost of the success rate.
+    # the extra grasps clear a little more of the tray at the cost of the success rate
+    # (docs/clutter.md).
     retry_sample_factor: int = 1
     # A plan whose grasp lies within this distance (m) and approach angle (rad) of a grasp that
     # already failed in this round is passed over for the next best (0: never): a collision
     # before closing leaves the scene as it was, the same cloud gives the same grasps, and
-    # with the score in the utility the same plan came first again until the round ended on
-    # "the same failure 3 times" (seed 1 passive: 6 of 15 rounds, 2 with the same grasp).
+    # with the score in the utility the same plan would come first again until the round
+    # ended on "the same failure 3 times".
     avoid_failed_m: float = 0.02
     avoid_failed_rad: float = 0.35
     same_failure_limit: int = 3
-    # The paper's protocol table says "the same failure occurs on the same object 3 times", as
-    # the issue does, and that is the default; its text says "three times in a row". With
+    # The paper's protocol table says "the same failure occurs on the same object 3 times",
+    # and that is the default; its text says "three times in a row". With
     # same_failure_in_a_row only consecutive executed attempts count: a success or another
     # failure in between starts the count again (an attempt without a plan neither counts nor
     # breaks the row: nothing was executed).
