@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 from graspd.cli.arguments import add_viewpoint_argument
-from graspd.machine import benchmark_fields
+from graspd.schema.machine import benchmark_fields
 from services.detection.cloud import ViewCloud
 from services.detection.cloud_files import read_points
 from services.detection.parallel import resolve_workers

@@ -28,10 +28,10 @@ from typing import ClassVar
 import numpy as np
 
 from graspd.client import build_detect_request
-from graspd.machine import benchmark_fields
 from graspd.processes import peak_rss_bytes, rss_bytes, service_process
 from graspd.rpc import GraspdError, ServiceClient
 from graspd.schema import wire
+from graspd.schema.machine import benchmark_fields
 from graspd.v1 import detection_pb2, joints_pb2, planning_pb2, robot_pb2
 
 # UNAVAILABLE is the services' load shedding (--max-in-flight calls already running or

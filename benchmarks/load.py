@@ -20,8 +20,8 @@ import time
 from contextlib import ExitStack
 
 from graspd.client import DetectionClient, GraspdError, build_detect_request
-from graspd.machine import benchmark_fields
 from graspd.processes import peak_rss_bytes, percentiles, service_process
+from graspd.schema.machine import benchmark_fields
 from services.detection.cloud_files import read_points
 
 

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from graspd.machine import benchmark_fields
+from graspd.schema.machine import benchmark_fields
 from services.planner.ik import ArmIk, IkParams
 from services.planner.kinematics import pose_errors, tool_pose
 from services.planner.params import PlannerParams

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspd.machine import benchmark_fields
+from graspd.schema.machine import benchmark_fields
 
 IP1_FLOATS = 500 * 50 * 12 * 12  # the 15-channel LeNet's first inner product, 500 x 7200
 PATTERNS = {

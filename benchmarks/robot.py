@@ -21,7 +21,7 @@ import statistics
 import sys
 import time
 
-from graspd.machine import benchmark_fields
+from graspd.schema.machine import benchmark_fields
 from services.robot.baxter import PAD_GAP_CLOSED, PAD_GAP_OPEN
 from services.robot.scripted import object_footprint, topdown_grasp_on
 from services.robot.sim import RobotSim

@@ -24,8 +24,8 @@ import numpy as np
 
 from graspd.cli.arguments import add_viewpoint_argument
 from graspd.client import DetectionClient, GraspdError, build_detect_request
-from graspd.machine import benchmark_fields
 from graspd.processes import percentiles, service_process
+from graspd.schema.machine import benchmark_fields
 from services.detection.cloud_files import read_points
 
 

@@ -43,8 +43,8 @@ from graspd.client import (
     RobotClient,
     build_detect_request,
 )
-from graspd.machine import benchmark_fields
 from graspd.processes import percentiles, rss_bytes, service_process
+from graspd.schema.machine import benchmark_fields
 
 DEFAULT_CLOUD = Path(__file__).resolve().parents[1] / "examples" / "scans" / "table_mug.pcd"
 LIGHT_CLOUD = DEFAULT_CLOUD.with_name("krylon.pcd")

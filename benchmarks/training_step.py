@@ -19,7 +19,7 @@ import time
 import torch
 from torch import nn
 
-from graspd.machine import benchmark_fields
+from graspd.schema.machine import benchmark_fields
 from services.detection.classifier import bf16_native
 from services.detection.lenet import LeNet
 from services.detection.parallel import available_cpus

@@ -1,5 +1,6 @@
-"""Intervals, pooling and paired comparisons of recorded clutter runs (graspd.clutter.stats and
-``graspd bench summarize / compare``), on synthetic records and on the records in results/clutter."""
+"""Intervals, pooling and paired comparisons of recorded clutter runs (graspd.clutter.stats
+and ``graspd bench summarize / compare``), on synthetic records and on the records in
+results/clutter."""
 
 from __future__ import annotations
 

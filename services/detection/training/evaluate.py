@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from graspd.machine import machine_record
 from graspd.schema.errors import InvalidArgumentError
+from graspd.schema.machine import machine_record
 from services.detection.classifier import DEFAULT_WEIGHTS, GraspClassifier
 from services.detection.training.dataset import load_split, view_range_text
 from services.detection.training.metrics import cluster_bootstrap, summary
