@@ -61,6 +61,8 @@ from services.common.status import report_for
 log = logging.getLogger("graspd.server")
 PROTOBUF = "application/x-protobuf"
 MiB = 1024 * 1024
+# ServerSettings.max_request_memory_mb's default (a service may only narrow its range)
+MAX_REQUEST_MEMORY_MB = 2048.0
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
@@ -89,7 +91,7 @@ class ServerSettings(BaseSettings):
     max_request_s: float = Field(default=300.0, gt=0.0)
     # Working memory one call may use above the idle process (models loaded); a core that
     # cannot stay under it answers RESOURCE_EXHAUSTED naming the field that made it too big.
-    max_request_memory_mb: float = Field(default=2048.0, gt=0.0)
+    max_request_memory_mb: float = Field(default=MAX_REQUEST_MEMORY_MB, gt=0.0)
     # Request bodies running or waiting for a slot at once; a call that would pass it is
     # UNAVAILABLE (retry) before its body is parsed, so waiting calls cannot hold unbounded
     # memory (their decoded copies take a few times their body).

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from graspd.schema.errors import InvalidArgumentError
+from services.common.gripper_geometry import GPD_HAND_DEPTH
 from services.common.validation import positive
 
 
@@ -23,7 +24,7 @@ from services.common.validation import positive
 class HandGeometry:
     finger_width: float = 0.01
     outer_diameter: float = 0.12
-    depth: float = 0.06
+    depth: float = GPD_HAND_DEPTH
     height: float = 0.02
     init_bite: float = 0.01
     # The palm is modelled as a slab this thick behind the finger bases (x in [-t, 0]) across

@@ -14,18 +14,21 @@ class DetectionSettings(ServerSettings):
 
     grpc_port: int = 50051
     http_port: int = 8051
-    threads: int = 0  # CPU threads per detection; 0: all available
-    max_concurrent: int = 1  # detections running at once; the rest wait (see detector.py)
+    # The detector's own defaults (detector.DetectorConfig), as flags.
+    threads: int = DetectorConfig.threads  # CPU threads per detection; 0: all available
+    # detections running at once; the rest wait (see detector.py)
+    max_concurrent: int = DetectorConfig.max_concurrent
     # Extra slots for small requests (at most light_max_samples samples and light_max_points
     # points) while the regular ones are busy, so a heavy request cannot starve them.
-    light_slots: int = 1
-    light_max_samples: int = 100
-    light_max_points: int = 50_000
+    light_slots: int = DetectorConfig.light_slots
+    light_max_samples: int = DetectorConfig.light_max_samples
+    light_max_points: int = DetectorConfig.light_max_points
     max_points: int = 2_000_000
-    precision: str = "auto"  # auto | float32 | bfloat16
-    backend: str = "auto"  # auto | torch | openvino (services/detection/backends.py)
-    device: str = "auto"  # auto | cpu | cuda
-    representations: str = "15,3"
+    precision: str = DetectorConfig.precision  # auto | float32 | bfloat16
+    # auto | torch | openvino (services/detection/backends.py)
+    backend: str = DetectorConfig.backend
+    device: str = DetectorConfig.device  # auto | cpu | cuda
+    representations: str = ",".join(DetectorConfig.representations)
     weights_15: str | None = None  # default: the shipped model
     weights_3: str | None = None
     weights_15_sha256: str | None = None  # checked before a custom weights file is loaded

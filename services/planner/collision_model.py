@@ -10,9 +10,10 @@ Where the geometry comes from (the URDF of example-robot-data 6.0.0):
 - Gripper: the hand link and gripper base cylinders, the finger bars and knuckle boxes and the
   fingertip pad cylinders, the same way (a box becomes a row along its longest edge with the
   radius of its cross-section's half diagonal). The fingers are placed open, in the wide
-  finger slot (both finger joint origins moved outward by ``finger_slot_offset``, 11.75 mm,
-  as docs/robot.md describes for the 3-7 cm range). These spheres are expressed in the
-  ``right_gripper`` (tool) frame, so a gripper pose alone places them.
+  finger slot (both finger joint origins moved outward by ``finger_slot_offset``, by default
+  common.gripper_geometry.FINGER_SLOT_OFFSET: the robot's 3-7 cm range, docs/robot.md).
+  These spheres are expressed in the ``right_gripper`` (tool) frame, so a gripper pose alone
+  places them.
 - Static body: the torso and pedestal meshes as the slab boxes of assets/baxter_boxes.json
   (collision_fit.py; their convex hulls are bloated), the two head collision spheres, and the
   left upper shoulder cylinder (it turns about its own axis, so it is the same for any
@@ -30,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from services.common.gripper_geometry import FINGER_SLOT_OFFSET
 from services.planner.robot_model import ArmModel, CollisionShape, Urdf
 
 ASSET = Path(__file__).with_name("assets") / "baxter_boxes.json"
@@ -139,7 +141,7 @@ def _link_transform(
 
 
 def arm_spheres(
-    arm: ArmModel, finger_open: float = 1.0, finger_slot_offset: float = 0.01175
+    arm: ArmModel, finger_open: float = 1.0, finger_slot_offset: float = FINGER_SLOT_OFFSET
 ) -> SphereSet:
     """Spheres of the right arm's links and its gripper (see the module docstring)."""
     urdf = arm.urdf
@@ -211,7 +213,9 @@ class GripperDimensions:
     palm_z: float  # top face of the finger knuckles (the deepest an object can go)
 
 
-def gripper_dimensions(arm: ArmModel, finger_slot_offset: float = 0.01175) -> GripperDimensions:
+def gripper_dimensions(
+    arm: ArmModel, finger_slot_offset: float = FINGER_SLOT_OFFSET
+) -> GripperDimensions:
     urdf = arm.urdf
     tool_inv = np.linalg.inv(arm.tool)
     pads, palm = [], []

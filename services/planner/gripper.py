@@ -33,7 +33,8 @@ from __future__ import annotations
 
 import numpy as np
 
-GPD_HAND_DEPTH = 0.06  # metres, GPD's finger length (hand.depth of the detection service)
+from services.common.gripper_geometry import GPD_HAND_DEPTH
+
 PAD_CENTRE_Z = -0.015  # pad cylinder centre in the fingertip/tool frame (URDF)
 PAD_RADIUS = 0.008
 PAD_LENGTH = 0.037

@@ -7,7 +7,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspd.schema.errors import InvalidArgumentError
+from services.common.gripper_geometry import FINGER_SLOT_OFFSET
 from services.common.validation import positive, positive_int
+from services.common.workcell import (
+    TABLE_THICKNESS,
+    TABLE_TOP_Z,
+    TRAY_CENTRE_XY,
+    TRAY_FLOOR_THICKNESS,
+    TRAY_SIZE_XY,
+    TRAY_WALL_HEIGHT,
+    TRAY_WALL_THICKNESS,
+)
 from services.planner.ik import IkParams
 
 
@@ -38,17 +48,18 @@ class Box:
 class SceneParams:
     """Table and tray (the placement of docs/robot.md). The tray's 40 cm side runs along y."""
 
-    table_top_z: float = -0.25
+    table_top_z: float = TABLE_TOP_Z
     # The table's extent only matters near the arm; its front edge stays at x >= 0.30
     # (docs/robot.md: the pedestal's hull reaches x 0.27 below the table top).
     table_x: tuple[float, float] = (0.30, 1.30)
     table_y: tuple[float, float] = (-0.90, 0.90)
-    table_thickness: float = 0.05
-    tray_centre_xy: tuple[float, float] = (0.60, -0.35)
-    tray_size_xy: tuple[float, float] = (0.30, 0.40)
-    tray_floor: float = 0.01
-    tray_wall_height: float = 0.06  # above the table top: 5 cm walls on the 1 cm floor
-    tray_wall_thickness: float = 0.01
+    table_thickness: float = TABLE_THICKNESS
+    tray_centre_xy: tuple[float, float] = TRAY_CENTRE_XY
+    tray_size_xy: tuple[float, float] = TRAY_SIZE_XY
+    tray_floor: float = TRAY_FLOOR_THICKNESS
+    # above the table top: walls on the floor (to 1 nm: 0.06, not the sum 0.060000000000000005)
+    tray_wall_height: float = round(TRAY_FLOOR_THICKNESS + TRAY_WALL_HEIGHT, 9)
+    tray_wall_thickness: float = TRAY_WALL_THICKNESS
     include_tray: bool = True
     # Cloud points within this of a box (the tray floor under the objects, its walls) are the
     # box itself: dropped from the cloud obstacles, which model the rest (7x the sensors'
@@ -187,9 +198,9 @@ class PlannerParams:
     # (planning.Planner._closing_clear); the open fingers are checked either way.
     check_closing: bool = True
     # Wide finger slot: both finger origins 11.75 mm further out, which gives the 30.0-71.7 mm
-    # pad gap of docs/robot.md with the pads as true cylinders (as the robot service loads
-    # them; docs/robot.md's 12.75 mm was measured on the pads' mesh hulls, 1 mm fatter a side).
-    finger_slot_offset: float = 0.01175
+    # pad gap of docs/robot.md with the pads as true cylinders, as the robot service loads
+    # them (services/common/gripper_geometry.py).
+    finger_slot_offset: float = FINGER_SLOT_OFFSET
     # Straight approach from the pre-grasp: the gripper is tested every approach_step along it,
     # the arm at approach_arm_samples evenly spaced poses (pre-grasp ... grasp).
     approach_step: float = 0.01

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from services.planner.inputs import GraspBatch
-from services.planner.params import SceneParams
+from services.planner.params import PlannerParams, SceneParams
 
 
 @dataclass(frozen=True)
@@ -88,7 +88,11 @@ def hand_rotation(approach: np.ndarray, binormal: np.ndarray) -> np.ndarray:
 
 
 def box_grasps(
-    scene: TrayScene, count: int, seed: int = 0, pad_depth: float = 0.03, tilt_max: float = 0.8
+    scene: TrayScene,
+    count: int,
+    seed: int = 0,
+    pad_depth: float = PlannerParams.pad_depth,
+    tilt_max: float = 0.8,
 ) -> GraspBatch:
     """``count`` grasps on the scene's boxes: about half top-down, the rest tilted up to
     ``tilt_max`` rad about the closing direction, with small position jitter."""

@@ -33,7 +33,13 @@ from graspd.schema.transforms import quaternions_from_rotations
 from graspd.v1 import joints_pb2, point_cloud_pb2, robot_pb2
 from services.common.deadline import Deadline
 from services.common.objects import TEST_OBJECTS
-from services.common.server import Method, ServerSettings, ServiceDef, ServiceServer
+from services.common.server import (
+    MAX_REQUEST_MEMORY_MB,
+    Method,
+    ServerSettings,
+    ServiceDef,
+    ServiceServer,
+)
 from services.robot.settings import PhysicsSettings, SensorSettings, SensorSurface, SimSettings
 from services.robot.sim import GraspPlan, RobotSim, SimState
 
@@ -57,6 +63,7 @@ MODES = {
 # test_budget_service.py checks it as a process). Every call is bounded by the request limits
 # themselves, so the budget cannot be cut into chunks: one below this is refused at start-up.
 HEAVIEST_CALL_MB = 512
+LEASE_S = 60.0  # a session idle this long may be taken over
 
 
 class RobotSettings(ServerSettings):
@@ -64,7 +71,7 @@ class RobotSettings(ServerSettings):
 
     grpc_port: int = 50053
     http_port: int = 8053
-    lease_s: float = 60.0  # a session idle this long may be taken over
+    lease_s: float = LEASE_S
     grpc_workers: int = 4
     # What the depth sensors see of an object (settings.SensorSettings.surface): the visual
     # mesh, or the collision parts that the fingers meet.
@@ -73,7 +80,7 @@ class RobotSettings(ServerSettings):
     # Bullet multiplies it by the object's at every contact).
     pad_friction: float = Field(default=PhysicsSettings.finger_lateral_friction, gt=0.0, le=10.0)
     # See HEAVIEST_CALL_MB: a smaller budget could not hold a legal call, so it is refused.
-    max_request_memory_mb: float = Field(default=2048.0, ge=HEAVIEST_CALL_MB)
+    max_request_memory_mb: float = Field(default=MAX_REQUEST_MEMORY_MB, ge=HEAVIEST_CALL_MB)
 
 
 @dataclass
@@ -83,7 +90,7 @@ class _Session:
 
 
 class RobotCore:
-    def __init__(self, lease_s: float = 60.0, sim_settings: SimSettings | None = None) -> None:
+    def __init__(self, lease_s: float = LEASE_S, sim_settings: SimSettings | None = None) -> None:
         self.sim: RobotSim | None = None
         self.sim_settings = sim_settings
         self.lease_s = lease_s

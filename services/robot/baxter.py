@@ -20,6 +20,7 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from graspd.schema.transforms import quaternions_from_rotations, rotations_from_quaternions
+from services.common.gripper_geometry import GPD_HAND_DEPTH
 from services.robot.baxter_urdf import processed_urdf
 
 ARM_JOINTS = ("right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1", "right_w2")
@@ -186,7 +187,8 @@ class Baxter:
             )
 
 
-# GPD's hand: fingertips ``hand_depth`` (6 cm) ahead of the hand base along the approach. The
+# GPD's hand: fingertips ``hand_depth`` (GPD_HAND_DEPTH, 6 cm) ahead of the hand base along the
+# approach. The
 # pads' tips are 3.5 mm beyond the ``right_gripper`` link origin along its z.
 PAD_TIP_BEYOND_LINK = 0.0035
 
@@ -200,7 +202,7 @@ def _descends_from(link: int, ancestor: int, parent: dict[int, int]) -> bool:
 
 
 def gripper_link_pose_from_hand(
-    position: np.ndarray, rotation: np.ndarray, hand_depth: float = 0.06
+    position: np.ndarray, rotation: np.ndarray, hand_depth: float = GPD_HAND_DEPTH
 ) -> tuple[np.ndarray, np.ndarray]:
     """A GPD grasp (hand-base position; rotation columns approach, binormal, axis) -> the
     ``right_gripper`` link pose (z = approach, y = closing direction) with the pads' tips

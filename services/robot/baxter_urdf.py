@@ -6,10 +6,11 @@ narrow slot (pad gap 4.5-46.2 mm). The processed copy, written once into a cache
 keyed by a hash of the source and of the edits, has:
 
 - absolute mesh paths;
-- both finger joints' origins moved 11.75 mm outward, the wide slot: a pad gap of 30.0-71.7 mm
-  between the pads' true cylinders (loaded with URDF_USE_IMPLICIT_CYLINDER), the paper's 3-7 cm.
-  docs/robot.md ("The gripper") moves them 12.75 mm, measured on the pads' mesh approximation,
-  which is 1 mm fatter each side; with true cylinders that gives 32.0-73.7 mm (tests check it);
+- both finger joints' origins moved 11.75 mm (FINGER_SLOT_OFFSET) outward, the wide slot: a
+  pad gap of 30.0-71.7 mm between the pads' true cylinders (loaded with
+  URDF_USE_IMPLICIT_CYLINDER), the paper's 3-7 cm. docs/robot.md ("The gripper") moves them
+  12.75 mm, measured on the pads' mesh approximation, which is 1 mm fatter each side; with
+  true cylinders that gives 32.0-73.7 mm (tests check it);
 - an inertial on the empty ``base`` link (silences a warning; the base is fixed);
 - optionally no ``<visual>`` elements: pybullet loads it in ~0.04 s instead of ~1.3 s. Physics
   never needs the visuals; only the renderer does, and it loads the visual copy in a client of
@@ -24,14 +25,20 @@ import sysconfig
 from pathlib import Path
 
 from graspd.schema.files import write_atomic
+from services.common.gripper_geometry import FINGER_SLOT_OFFSET
 
 PACKAGE_PREFIX = "package://example-robot-data/"
 URDF_RELATIVE = Path("robots/baxter_description/urdf/baxter.urdf")
 
-# Finger joint origins (y, metres): shipped narrow slot -> wide slot, 11.75 mm outward each.
+# Finger joint origins (y, metres, as the URDF writes them) in the shipped narrow slot, and
+# which way is outward; the wide slot is FINGER_SLOT_OFFSET further out: old y -> new y.
+_NARROW_SLOT_Y = {
+    "r_gripper_l_finger_joint": ("-0.0015", 1.0),
+    "r_gripper_r_finger_joint": ("0.0015", -1.0),
+}
 FINGER_SLOT_Y = {
-    "r_gripper_l_finger_joint": ("-0.0015", "0.01025"),
-    "r_gripper_r_finger_joint": ("0.0015", "-0.01025"),
+    joint: (y, f"{float(y) + outward * FINGER_SLOT_OFFSET:.5f}")
+    for joint, (y, outward) in _NARROW_SLOT_Y.items()
 }
 _EDIT_VERSION = "3"  # bump when the edits below change, so old cached copies are not reused
 

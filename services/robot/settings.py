@@ -12,6 +12,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal, get_args
 
+from services.common.workcell import (
+    TABLE_THICKNESS,
+    TABLE_TOP_Z,
+    TRAY_CENTRE_XY,
+    TRAY_FLOOR_THICKNESS,
+    TRAY_SIZE_XY,
+    TRAY_WALL_HEIGHT,
+    TRAY_WALL_THICKNESS,
+)
+
 
 def default_cache_dir() -> Path:
     """``$GRASPD_CACHE_DIR/robot``, else ``$XDG_CACHE_HOME/graspd/robot`` (~/.cache/...)."""
@@ -55,16 +65,16 @@ class PhysicsSettings:
 class LayoutSettings:
     """Where the table, tray and bin are; reachable top-down by the right arm (docs/robot.md)."""
 
-    table_top_z: float = -0.25
+    table_top_z: float = TABLE_TOP_Z
     table_center_xy: tuple[float, float] = (0.70, -0.45)
     table_size_xy: tuple[float, float] = (0.80, 1.10)  # front edge at x 0.30 (pedestal clear)
-    table_thickness: float = 0.05
+    table_thickness: float = TABLE_THICKNESS
     ground_z: float = -0.93  # a floor below the table so objects that fall off come to rest
-    tray_center_xy: tuple[float, float] = (0.60, -0.35)
-    tray_size_xy: tuple[float, float] = (0.30, 0.40)  # outer size; its 40 cm side along y
-    tray_floor_thickness: float = 0.01
-    tray_wall_height: float = 0.05  # above the tray floor's top
-    tray_wall_thickness: float = 0.01
+    tray_center_xy: tuple[float, float] = TRAY_CENTRE_XY
+    tray_size_xy: tuple[float, float] = TRAY_SIZE_XY  # outer size; its 40 cm side along y
+    tray_floor_thickness: float = TRAY_FLOOR_THICKNESS
+    tray_wall_height: float = TRAY_WALL_HEIGHT  # above the tray floor's top
+    tray_wall_thickness: float = TRAY_WALL_THICKNESS
     bin_center_xy: tuple[float, float] = (0.55, -0.82)
     bin_size_xy: tuple[float, float] = (0.30, 0.30)
     bin_wall_height: float = 0.12
