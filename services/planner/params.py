@@ -195,7 +195,7 @@ class PlannerParams:
     # Added to every robot sphere against the cloud, the scene boxes and the body.
     collision_margin: float = 0.0
     # The fingers closing from open to the grasp's width, checked against the table and tray
-    # (planning.Planner._closing_clear); the open fingers are checked either way.
+    # (clearance.Clearance.closing_clear); the open fingers are checked either way.
     check_closing: bool = True
     # Wide finger slot: both finger origins 11.75 mm further out, which gives the 30.0-71.7 mm
     # pad gap of docs/robot.md with the pads as true cylinders, as the robot service loads
