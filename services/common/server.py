@@ -19,6 +19,7 @@ INVALID_ARGUMENT / 400, never an INTERNAL error from a deserializer.
 
 from __future__ import annotations
 
+import functools
 import gc
 import hmac
 import json
@@ -32,6 +33,8 @@ import time
 from collections.abc import Callable
 from concurrent import futures
 from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
 
 import grpc
 import uvicorn
@@ -53,6 +56,8 @@ from graspd.schema.errors import (
     UnauthenticatedError,
     UnavailableError,
 )
+from graspd.schema.machine import git_commit
+from graspd.v1 import info_pb2
 from services.common.deadline import Deadline
 from services.common.metrics import ServiceMetrics
 from services.common.openapi import message_schemas
@@ -123,6 +128,8 @@ class ServiceDef:
     token_required_beyond_loopback: bool = False
     ready: threading.Event = field(default_factory=threading.Event)
     startup_error: BaseException | None = None
+    # The model it runs, for GetServerInfo (detection: one line per loaded network).
+    describe_model: Callable[[], str] | None = None
 
 
 def _parse(cls: type[Message], body: bytes, json_body: bool) -> Message:
@@ -161,6 +168,16 @@ class ServiceServer:
         self._heavy_call_ended = False  # the last call over HEAVY_CALL_S: release its memory
         rps = settings.rate_limit_rps
         self._bucket = TokenBucket(rps, 2.0 * rps) if rps > 0 else None
+        self._info_method = Method(
+            "GetServerInfo",
+            info_pb2.GetServerInfoRequest,
+            info_pb2.GetServerInfoResponse,
+            lambda request, deadline: self.server_info(),
+            "/v1/info",
+            http_method="GET",
+            summary="Which service this is: version, commit, settings, model",
+            needs_ready=False,
+        )
         self.app = self._build_app()
 
     # -- lifecycle --------------------------------------------------------------------------
@@ -184,11 +201,12 @@ class ServiceServer:
             ),
             options=opts,
         )
-        self._grpc.add_generic_rpc_handlers((self._grpc_handlers(),))
+        self._grpc.add_generic_rpc_handlers((self._grpc_handlers(), self._info_handler()))
         health_pb2_grpc.add_HealthServicer_to_server(self.health, self._grpc)
         reflection.enable_server_reflection(
             (
                 self.service.full_name,
+                INFO_SERVICE,
                 health_pb2.DESCRIPTOR.services_by_name["Health"].full_name,
                 reflection.SERVICE_NAME,
             ),
@@ -384,6 +402,31 @@ class ServiceServer:
         }
         return grpc.method_handlers_generic_handler(self.service.full_name, handlers)
 
+    def _info_handler(self) -> grpc.GenericRpcHandler:
+        m = self._info_method
+        handler = grpc.unary_unary_rpc_method_handler(
+            self._grpc_fn(m),
+            request_deserializer=None,
+            response_serializer=lambda msg: msg.SerializeToString(),
+        )
+        return grpc.method_handlers_generic_handler(INFO_SERVICE, {m.name: handler})
+
+    def server_info(self) -> info_pb2.GetServerInfoResponse:
+        """This service's version, commit, effective settings (secrets left out) and model."""
+        settings = self.settings.model_dump(mode="json")
+        for key in settings:
+            if "token" in key and settings[key]:
+                settings[key] = "(set)"
+        out = info_pb2.GetServerInfoResponse(
+            service=self.service.short_name,
+            version=_services_version(),
+            commit=_commit(),
+        )
+        out.settings.update(settings)
+        if self.service.describe_model is not None and self.service.ready.is_set():
+            out.model = self.service.describe_model()
+        return out
+
     def _grpc_fn(self, method: Method) -> Callable:
         gauge = self.metrics.in_flight.labels(self.service.short_name)
 
@@ -418,7 +461,7 @@ class ServiceServer:
             "asks for. X-Server-Timeout (seconds) sets the deadline. Errors use Google's JSON "
             "error body with the same code, message and field violation as gRPC.",
         )
-        for m in svc.methods:
+        for m in (*svc.methods, self._info_method):
             self._add_route(app, m)
 
         @app.get("/healthz", summary="Liveness: the process answers")
@@ -444,9 +487,10 @@ class ServiceServer:
 
         if svc.extra_http is not None:
             svc.extra_http(app)
+        methods = (*svc.methods, self._info_method)
         schemas = message_schemas(
-            [m.request_cls.DESCRIPTOR for m in svc.methods]
-            + [m.response_cls.DESCRIPTOR for m in svc.methods]
+            [m.request_cls.DESCRIPTOR for m in methods]
+            + [m.response_cls.DESCRIPTOR for m in methods]
         )
         base_openapi = app.openapi
 
@@ -630,3 +674,19 @@ def serve_forever(server: ServiceServer) -> int:
         sys.stderr.flush()
         os._exit(0)
     return 0
+
+
+INFO_SERVICE = info_pb2.DESCRIPTOR.services_by_name["InfoService"].full_name
+
+
+@functools.cache
+def _services_version() -> str:
+    try:
+        return metadata.version("graspd-services")
+    except metadata.PackageNotFoundError:
+        return ""
+
+
+@functools.cache
+def _commit() -> str:
+    return git_commit(Path(__file__).resolve().parent) or ""

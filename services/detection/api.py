@@ -48,6 +48,7 @@ def detection_service(detector: Detector, max_points: int) -> ServiceDef:
         short_name="detection",
         description="Grasp pose detection (GPD): point cloud + viewpoints in, scored grasps out.",
         startup=detector.load,
+        describe_model=lambda: "; ".join(detector.model_ids.values()),
         methods=[
             Method(
                 "DetectGrasps",

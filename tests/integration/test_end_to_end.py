@@ -93,6 +93,16 @@ def test_one_short_round_end_to_end(services, tmp_path):
     assert run["cpu"]["model"] and isinstance(run["cpu"]["isa"], list)
     assert run["versions"]["pybullet"] and run["versions"]["torch"]
     assert run["detection_model"].startswith("15-channel LeNet ")
+    # ... and each service's own account of itself (GetServerInfo), secrets left out
+    described = run["services"]
+    assert {s: described[s]["service"] for s in described} == {
+        "detection": "detection",
+        "planner": "planner",
+        "robot": "robot",
+    }
+    assert described["detection"]["model"].startswith("15-channel LeNet ")
+    assert described["robot"]["settings"]["pad_friction"] > 0
+    assert described["robot"]["settings"]["lease_s"] == 2
     for a in attempts:
         assert a["outcome"] in ("success", "failure", "no_feasible_plan")
         assert set(a["seconds"]) >= {"robot_capture", "detection", "planner"}

@@ -50,17 +50,25 @@ class GrpcTransport:
         self.metadata = metadata
         self._calls: dict[str, object] = {}
 
-    def call(self, method: str, request: Message, response_cls: type[Message], timeout_s):
+    def call(
+        self,
+        method: str,
+        request: Message,
+        response_cls: type[Message],
+        timeout_s,
+        service: str | None = None,
+    ):
         import grpc
 
-        fn = self._calls.get(method)
+        path = f"/{service or self.service}/{method}"
+        fn = self._calls.get(path)
         if fn is None:
             fn = self.channel.unary_unary(
-                f"/{self.service}/{method}",
+                path,
                 request_serializer=lambda m: m.SerializeToString(),
                 response_deserializer=response_cls.FromString,
             )
-            self._calls[method] = fn
+            self._calls[path] = fn
         try:
             return fn(request, timeout=timeout_s, metadata=self.metadata)
         except grpc.RpcError as exc:
@@ -79,16 +87,24 @@ class HttpTransport:
         self.client = httpx.Client(base_url=url.rstrip("/"), timeout=None, trust_env=False)
         self.headers = headers or {}
 
-    def call(self, path: str, request: Message, response_cls: type[Message], timeout_s):
+    def call(
+        self,
+        path: str,
+        request: Message,
+        response_cls: type[Message],
+        timeout_s,
+        http_method: str = "POST",
+    ):
         headers = {"content-type": PROTOBUF, "accept": PROTOBUF, **self.headers}
         if timeout_s is not None:
             headers["x-server-timeout"] = f"{timeout_s:.3f}"
         import httpx
 
         try:
-            r = self.client.post(
+            r = self.client.request(
+                http_method,
                 path,
-                content=request.SerializeToString(),
+                content=request.SerializeToString() if http_method == "POST" else None,
                 headers=headers,
                 timeout=None if timeout_s is None else timeout_s + 5.0,
             )
@@ -138,6 +154,20 @@ class ServiceClient:
         if self.transport == "http":
             return self._t.call(self.http_paths[method], request, response_cls, t)
         return self._t.call(method, request, response_cls, t)
+
+    def server_info(self, timeout_s: float | None = None):
+        """What the service is: version, commit, effective settings (secrets left out) and
+        model (graspd.v1.InfoService, which every graspd service serves)."""
+        from graspd.v1 import info_pb2
+
+        t = self.timeout_s if timeout_s is None else timeout_s
+        response_cls = info_pb2.GetServerInfoResponse
+        if self.transport == "http":
+            return self._t.call("/v1/info", info_pb2.GetServerInfoRequest(), response_cls, t, "GET")
+        service = info_pb2.DESCRIPTOR.services_by_name["InfoService"].full_name
+        return self._t.call(
+            "GetServerInfo", info_pb2.GetServerInfoRequest(), response_cls, t, service
+        )
 
     def close(self) -> None:
         self._t.close()

@@ -36,6 +36,33 @@ RESUMABLE = frozenset(
     }
 )
 _SHA = re.compile(r"sha256:([0-9a-f]+)")
+# Service settings that say how a service serves, not what it computes: they may differ
+# between the invocations of one run (a resumed run may use other ports, threads or limits).
+SERVICE_OPERATIONAL = frozenset(
+    {
+        "host",
+        "grpc_port",
+        "http_port",
+        "grpc_workers",
+        "max_message_bytes",
+        "shutdown_grace_s",
+        "shutdown_delay_s",
+        "log_level",
+        "token",
+        "rate_limit_rps",
+        "max_request_s",
+        "max_request_memory_mb",
+        "max_in_flight_mb",
+        "threads",
+        "max_concurrent",
+        "light_slots",
+        "light_max_samples",
+        "light_max_points",
+        "max_points",
+        "max_grasps",
+        "lease_s",
+    }
+)
 
 
 class RunMismatchError(InvalidArgumentError):
@@ -106,10 +133,42 @@ def check_model(out: Path, model: str) -> None:
         )
 
 
+def check_services(out: Path, services: dict[str, dict]) -> None:
+    """Refuse to go on when a service computes differently from the run's first invocation:
+    another version or a setting outside ``SERVICE_OPERATIONAL`` (the detection model is
+    checked by check_model, once the first detection names it)."""
+    manifest = read_manifest(out) or {}
+    first = next(
+        (i.get("services") for i in manifest.get("invocations", []) if i.get("services")), None
+    )
+    if not first:
+        return
+    for name, now in services.items():
+        then = first.get(name)
+        if then is None:
+            continue
+        if then.get("version") != now.get("version"):
+            raise RunMismatchError(
+                f"{name}.version",
+                f"{out} holds a run made with graspd-services {then.get('version')!r} as its "
+                f"{name} service, which is now {now.get('version')!r}; choose a new --out",
+            )
+        before, after = then.get("settings", {}), now.get("settings", {})
+        for key in [*after, *(k for k in before if k not in after)]:
+            if key not in SERVICE_OPERATIONAL and before.get(key) != after.get(key):
+                raise RunMismatchError(
+                    f"{name}.{key}",
+                    f"{out} holds a run made with the {name} service's {key}="
+                    f"{before.get(key)!r}, which now has {after.get(key)!r}; start it with the "
+                    "run's settings or choose a new --out",
+                )
+
+
 class Manifest:
-    """This invocation's entry in OUT/manifest.json, appended when it starts and completed
-    once the first detection names the model. A run resumed elsewhere appends its own entry:
-    its figures came from more than one machine."""
+    """This invocation's entry in OUT/manifest.json, appended when it starts, completed with
+    the services' own account of themselves and, once the first detection names it, the
+    model. A run resumed elsewhere appends its own entry: its figures came from more than one
+    machine."""
 
     def __init__(self, out: Path, record: dict) -> None:
         self.path = Path(out) / MANIFEST
@@ -122,6 +181,13 @@ class Manifest:
         doc = read_manifest(out) or {"kind": "clutter", "invocations": []}
         doc.setdefault("kind", "clutter")
         doc["invocations"].append(self.entry)
+        self._write(doc)
+
+    def set_services(self, services: dict[str, dict]) -> None:
+        """What each service said of itself (GetServerInfo): version, commit, settings."""
+        self.entry["services"] = services
+        doc = json.loads(self.path.read_text())
+        doc["invocations"][-1] = self.entry
         self._write(doc)
 
     def model_known(self) -> bool:

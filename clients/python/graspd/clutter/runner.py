@@ -24,6 +24,7 @@ from graspd.clutter.records import (
     Manifest,
     check_model,
     check_resumable,
+    check_services,
     config_record,
     read_results,
 )
@@ -124,12 +125,29 @@ class ClutterRunner:
             if r["type"] == "round"
         }
 
+    def server_infos(self) -> dict[str, dict]:
+        """Each service's GetServerInfo, as JSON (waiting for one that is starting)."""
+        from google.protobuf import json_format
+
+        out = {}
+        for name, client in (
+            ("detection", self.detection),
+            ("planner", self.planner),
+            ("robot", self.robot),
+        ):
+            info = self._retry(name, client.server_info)
+            out[name] = json_format.MessageToDict(info, preserving_proto_field_name=True)
+        return out
+
     def run(self) -> dict:
         """Run the rounds not finished yet; return the summary of everything recorded."""
         record = config_record(self.config)
         check_resumable(self.out, record)
+        services = self.server_infos()
+        check_services(self.out, services)
         self.out.mkdir(parents=True, exist_ok=True)
         self.manifest = Manifest(self.out, record)
+        self.manifest.set_services(services)
         done = self.finished_rounds()
         for index in range(self.config.rounds):
             if (self.config.scenario, index) in done:

@@ -71,7 +71,7 @@ def versions(packages: tuple[str, ...] = PACKAGES) -> dict[str, str | None]:
 
 def git_commit(root: str | Path | None = None) -> str | None:
     """The checkout's commit (with "+dirty" when it has uncommitted changes), or None."""
-    cwd = Path(root) if root else Path(__file__).resolve().parents[3]
+    cwd = Path(root) if root else Path(__file__).resolve().parent
     try:
         head = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, timeout=10
