@@ -28,6 +28,7 @@ import numpy as np
 
 from graspd.schema.files import write_atomic
 from services.common.objects import ObjectInfo, load_mesh
+from services.common.progress import progress as progress_bar
 from services.detection.candidates import sample_grasp_candidates
 from services.detection.hand import HandGeometry
 from services.detection.images import channel_names, grasp_images
@@ -206,12 +207,10 @@ def run_generation(
 ) -> dict:
     """Generate every shard (process pool by default, Dask when a scheduler address is given)
     and write manifest.json. Returns the manifest."""
-    from tqdm import tqdm
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results: list[dict] = []
-    bar = tqdm(total=len(specs), desc="shards", unit="shard", disable=not progress)
+    bar = progress_bar(len(specs), "shards", "shard", enabled=progress)
     for res in _map_shards(specs, str(out), workers, scheduler):
         results.append(res)
         bar.update(1)

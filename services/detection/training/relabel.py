@@ -23,6 +23,7 @@ import numpy as np
 from graspd.schema.errors import InvalidArgumentError
 from graspd.schema.files import write_atomic
 from services.common.objects import ObjectInfo, load_mesh
+from services.common.progress import progress as progress_bar
 from services.detection.grasps import Grasps
 from services.detection.hand import HandGeometry
 from services.detection.training.antipodal import AntipodalParams, MeshSurface, antipodal_labels
@@ -93,8 +94,6 @@ def run_relabel(
     progress: bool = True,
 ) -> dict:
     """Relabel every shard of ``data_dir`` into ``out_dir`` and write its manifest.json."""
-    from tqdm import tqdm
-
     src, out = Path(data_dir), Path(out_dir)
     if not src.is_dir():
         raise InvalidArgumentError("data", f"{src} is not a dataset folder")
@@ -108,7 +107,7 @@ def run_relabel(
         if not (out / skip.name).exists():
             write_atomic(out / skip.name, skip.read_text())
     results = []
-    bar = tqdm(total=len(shards), desc="relabel", unit="shard", disable=not progress)
+    bar = progress_bar(len(shards), "relabel", "shard", enabled=progress)
     for res in _map(shards, str(out), params, workers):
         results.append(res)
         bar.update(1)

@@ -31,6 +31,7 @@ from torch import nn
 from graspd.schema.errors import InvalidArgumentError
 from graspd.schema.files import write_atomic
 from graspd.schema.machine import machine_record
+from services.common.progress import progress as progress_bar
 from services.detection.backends import TorchRunner, resolve_device
 from services.detection.classifier import GraspClassifier, resolve_precision
 from services.detection.lenet import LeNet
@@ -105,8 +106,6 @@ def train(
     sidecar ``out.json`` holds too with ``record`` (e.g. the data folder), the machine and the
     weights' sha256: the run's manifest. A checkpoint resumes only under the settings it was
     started with (``RESUMABLE_SOLVER`` may change)."""
-    from tqdm import tqdm
-
     solver = solver or SolverParams()
     device = resolve_device(solver.device)
     # bfloat16 autocast only where it is native: oneDNN's on a CPU; on a GPU float32 is fast
@@ -158,13 +157,7 @@ def train(
         )
     loss_fn = nn.CrossEntropyLoss()
     labels = torch.from_numpy(data.labels).to(device)
-    bar = tqdm(
-        total=solver.iterations,
-        initial=state.iteration,
-        desc="train",
-        unit="it",
-        disable=not progress,
-    )
+    bar = progress_bar(solver.iterations, "train", "it", enabled=progress, initial=state.iteration)
     t_start = time.perf_counter() - state.seconds
     running = []
     net.train()
