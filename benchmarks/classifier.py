@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from graspd.schema.files import write_atomic
+from graspd.schema.machine import benchmark_fields
 from services.detection.classifier import GraspClassifier
 from services.detection.training.dataset import LoadedData, load_split
 from services.detection.training.metrics import summary
@@ -251,6 +252,18 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     path = out / "results.json"
     results = json.loads(path.read_text()) if path.exists() else {}
+    # The record's manifest: its configuration and machine. Steps resume into OUT only under
+    # the configuration OUT was started with (--only and --out may differ).
+    config = {k: v for k, v in vars(args).items() if k not in ("only", "out")}
+    before = results.get("manifest", {}).get("config")
+    if before is not None:
+        for key in config:
+            if before.get(key) != config[key]:
+                raise SystemExit(
+                    f"{path} was made with --{key.replace('_', '-')} {before.get(key)!r}, this "
+                    f"run has {config[key]!r}: use the same settings or another --out"
+                )
+    results["manifest"] = {"config": config, **benchmark_fields()}
     steps = {
         "representations": representations,
         "pretraining": pretraining,

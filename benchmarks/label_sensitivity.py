@@ -25,6 +25,7 @@ import h5py
 import numpy as np
 
 from graspd.schema.files import write_atomic
+from graspd.schema.machine import benchmark_fields
 from services.common.objects import load_mesh, resolve_object_set
 from services.detection.classifier import GraspClassifier
 from services.detection.grasps import Grasps
@@ -172,6 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     if doc["variants"]["default (stored)"]["agreement"] != 1.0:
         print("WARNING: the default variant does not reproduce the stored labels", file=sys.stderr)
     if a.json:
+        doc["manifest"] = {"config": {k: str(v) for k, v in vars(a).items()}, **benchmark_fields()}
         write_atomic(Path(a.json), json.dumps(doc, indent=1))
     return 0
 
