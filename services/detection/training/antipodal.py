@@ -73,6 +73,7 @@ class MeshSurface:
     points: np.ndarray  # (S, 3)
     normals: np.ndarray  # (S, 3) outward face normals
     index: NeighborIndex
+    density: float = 0.0  # samples per square metre of the mesh's surface
 
     @classmethod
     def from_trimesh(cls, mesh, params: AntipodalParams, seed: int = 0) -> MeshSurface:
@@ -83,7 +84,8 @@ class MeshSurface:
         if len(points) < count // 2:  # even sampling can return few points on odd meshes
             points, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
         normals = np.asarray(mesh.face_normals)[faces]
-        return cls(np.asarray(points), normals, NeighborIndex(np.asarray(points)))
+        density = len(points) / float(mesh.area)
+        return cls(np.asarray(points), normals, NeighborIndex(np.asarray(points)), density)
 
 
 def antipodal_labels(
@@ -131,3 +133,106 @@ def antipodal_labels(
     both = np.intersect1d(left_keys, right_keys, assume_unique=True)
     labels[np.unique(both // (span * span))] = True
     return labels
+
+
+LABELS = ("reference", "pairwise")
+
+
+@dataclass(frozen=True)
+class ReferenceParams:
+    """The reference implementation's "full antipodal" test (atenpas/gpd; docs/training.md,
+    "The labels"): on each finger's side, the closing-region points within ``extremal_m`` of
+    the extreme point that finger meets, whose outward normal lies within ``friction_cone_deg``
+    of the direction facing that finger, are viable; the grasp is positive when both sides
+    have viable points and at least ``min_viable`` of each side's lie where the two sides
+    overlap in the approach and hand-axis directions.
+
+    The reference counts points of a cloud voxelized at ``voxel_m``; here the mesh is sampled
+    densely, so ``min_viable`` is counted as surface area: min_viable x voxel_m^2 of viable
+    surface, in samples at the surface's density (24 samples at 1.5 mm spacing).
+    """
+
+    friction_cone_deg: float = 20.0  # cfg/generate_data.cfg: friction_coeff
+    min_viable: int = 6  # cfg/generate_data.cfg: min_viable
+    extremal_m: float = 0.003  # candidate/hand_set.cpp: the extremal threshold of the label
+    voxel_m: float = 0.003  # cfg/generate_data.cfg: voxel_size, at which min_viable counts
+    sample_spacing_m: float = 0.0015
+    max_samples: int = 120_000
+
+    def __post_init__(self) -> None:
+        for name in ("friction_cone_deg", "extremal_m", "voxel_m", "sample_spacing_m"):
+            positive(getattr(self, name), name)
+        positive_int(self.min_viable, "min_viable")
+        positive_int(self.max_samples, "max_samples")
+        if self.friction_cone_deg >= 90.0:
+            raise InvalidArgumentError(
+                "friction_cone_deg", f"must be below 90, got {self.friction_cone_deg}"
+            )
+
+    def min_samples(self, density: float) -> int:
+        """min_viable as a sample count at ``density`` samples per square metre."""
+        return max(1, int(np.ceil(self.min_viable * self.voxel_m**2 * density - 1e-9)))
+
+
+def reference_labels(
+    grasps: Grasps,
+    surface: MeshSurface,
+    hand: HandGeometry,
+    params: ReferenceParams | None = None,
+) -> np.ndarray:
+    """(N,) bool: the reference's full-antipodal label of each candidate on the mesh."""
+    params = params or ReferenceParams()
+    n = len(grasps)
+    labels = np.zeros(n, dtype=bool)
+    if n == 0:
+        return labels
+    region = points_in_closing_regions(grasps, surface.points, surface.index, hand)
+    if len(region.candidate) == 0:
+        return labels
+    c = region.candidate
+    local = region.local.astype(np.float64)
+    y = local[:, 1]
+    lo = np.full(n, np.inf)
+    hi = np.full(n, -np.inf)
+    np.minimum.at(lo, c, y)
+    np.maximum.at(hi, c, y)
+    rot = np.take(grasps.rotations, c, axis=0)
+    n_y = np.einsum("pi,pi->p", rot[:, :, 1], np.take(surface.normals, region.point, axis=0))
+    cos_cone = np.cos(np.radians(params.friction_cone_deg))
+    # Outward normals face the finger that meets them: -y on the left, +y on the right.
+    left = (y < lo[c] + params.extremal_m) & (n_y < -cos_cone)
+    right = (y > hi[c] - params.extremal_m) & (n_y > cos_cone)
+    if not left.any() or not right.any():
+        return labels
+
+    def extent(mask: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
+        low, high = np.full(n, np.inf), np.full(n, -np.inf)
+        np.minimum.at(low, c[mask], local[mask, axis])
+        np.maximum.at(high, c[mask], local[mask, axis])
+        return low, high
+
+    inside = np.ones(len(c), dtype=bool)
+    for axis in (0, 2):  # approach, hand axis: where both sides' viable points overlap
+        l_lo, l_hi = extent(left, axis)
+        r_lo, r_hi = extent(right, axis)
+        bottom, top = np.maximum(l_lo, r_lo), np.minimum(l_hi, r_hi)
+        inside &= (local[:, axis] >= bottom[c]) & (local[:, axis] <= top[c])
+    need = params.min_samples(surface.density) if surface.density > 0 else params.min_viable
+    n_left = np.bincount(c[left & inside], minlength=n)
+    n_right = np.bincount(c[right & inside], minlength=n)
+    return (n_left >= need) & (n_right >= need)
+
+
+def label_candidates(
+    grasps: Grasps,
+    surface: MeshSurface,
+    hand: HandGeometry,
+    label: str,
+    params: AntipodalParams | ReferenceParams | None = None,
+) -> np.ndarray:
+    """The label ``label`` ("reference" or "pairwise") of each candidate."""
+    if label == "reference":
+        return reference_labels(grasps, surface, hand, params)  # type: ignore[arg-type]
+    if label == "pairwise":
+        return antipodal_labels(grasps, surface, hand, params)  # type: ignore[arg-type]
+    raise InvalidArgumentError("label", f"must be one of {LABELS}, got {label!r}")
