@@ -35,6 +35,7 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
     )
     gen.add_argument("--samples-per-view", type=int, default=60)
     gen.add_argument("--max-examples", type=int, default=100, help="per view, balanced")
+    add_label_arguments(gen, samplings=True)
     gen.add_argument("--workers", type=int, default=0, help="processes (0: one per CPU)")
     gen.add_argument("--scheduler", help="Dask scheduler address (default: a process pool)")
     gen.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -46,17 +47,7 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
     )
     rel.add_argument("--data", required=True, help="source dataset folder (not modified)")
     rel.add_argument("--out", required=True, help="destination folder (resumable)")
-    rel.add_argument("--perturbation-m", type=float, default=0.001)
-    rel.add_argument("--normal-tolerance-deg", type=float, default=15.0)
-    rel.add_argument("--contact-band-m", type=float, help="default: 2 x --perturbation-m")
-    rel.add_argument("--colinearity-m", type=float, help="grid cell; default: 2 x --perturbation-m")
-    rel.add_argument(
-        "--sample-spacing-m",
-        type=float,
-        default=0.0015,
-        help="spacing of the mesh surface samples the test runs on",
-    )
-    rel.add_argument("--max-samples", type=int, default=120_000, help="surface samples at most")
+    add_label_arguments(rel, samplings=False)
     rel.add_argument("--workers", type=int, default=0, help="processes (0: one per CPU)")
     rel.add_argument("--quiet", action="store_true", help="no progress bar")
     add_json_argument(rel, "the result")
@@ -180,7 +171,15 @@ def cmd_dataset_generate(args: argparse.Namespace) -> int:
     positive_int(args.views, "views")
     kind = args.kind or ("cad" if args.objects == "cad" else "real")
     specs = shard_specs(
-        objects, args.views, args.seed, kind, args.samples_per_view, args.max_examples
+        objects,
+        args.views,
+        args.seed,
+        kind,
+        args.samples_per_view,
+        args.max_examples,
+        args.label,
+        label_params(args),
+        args.label_samplings,
     )
     manifest = run_generation(
         specs, args.out, args.workers, args.scheduler, progress=not args.quiet
@@ -191,18 +190,12 @@ def cmd_dataset_generate(args: argparse.Namespace) -> int:
 
 def cmd_dataset_relabel(args: argparse.Namespace) -> int:
     require("dataset relabel", EXTRA, MODULES)
-    from services.detection.training.antipodal import AntipodalParams
     from services.detection.training.relabel import run_relabel
 
-    params = AntipodalParams(
-        perturbation_m=args.perturbation_m,
-        normal_tolerance_deg=args.normal_tolerance_deg,
-        contact_band_m=args.contact_band_m,
-        colinearity_m=args.colinearity_m,
-        sample_spacing_m=args.sample_spacing_m,
-        max_samples=args.max_samples,
+    params = label_params(args)
+    manifest = run_relabel(
+        args.data, args.out, params, args.workers, progress=not args.quiet, label=args.label
     )
-    manifest = run_relabel(args.data, args.out, params, args.workers, progress=not args.quiet)
     _emit(args, manifest)
     return 0
 
@@ -322,3 +315,67 @@ def _emit(args: argparse.Namespace, doc: dict) -> None:
         emit_json(args.json, doc)
     else:
         print(json.dumps(doc, indent=1))
+
+
+DEFAULT_LABEL = "pairwise"
+DEFAULT_LABEL_SAMPLINGS = 1
+
+
+def add_label_arguments(p: argparse.ArgumentParser, samplings: bool) -> None:
+    """The training label and its thresholds (defaults: the reference's values for
+    "reference", today's for "pairwise"; docs/training.md, "The labels")."""
+    g = p.add_argument_group("label")
+    g.add_argument(
+        "--label",
+        choices=("reference", "pairwise"),
+        default=DEFAULT_LABEL,
+        help="reference: atenpas/gpd's full-antipodal test; pairwise: a left and a right "
+        f"contact on one line along the closing direction (default: {DEFAULT_LABEL})",
+    )
+    if samplings:
+        g.add_argument(
+            "--label-samplings",
+            type=int,
+            default=DEFAULT_LABEL_SAMPLINGS,
+            help="label on this many independent samplings of the mesh surface and drop the "
+            f"candidates they dispute (default: {DEFAULT_LABEL_SAMPLINGS})",
+        )
+    g.add_argument("--friction-cone-deg", type=float, default=20.0, help="reference: 20")
+    g.add_argument("--min-viable", type=int, default=6, help="reference: 6 points a side")
+    g.add_argument("--extremal-m", type=float, default=0.003, help="reference: 3 mm")
+    g.add_argument(
+        "--voxel-m", type=float, default=0.003, help="reference: min-viable counts 3 mm voxels"
+    )
+    g.add_argument("--perturbation-m", type=float, default=0.001, help="pairwise: 1 mm")
+    g.add_argument("--normal-tolerance-deg", type=float, default=15.0, help="pairwise: 15")
+    g.add_argument("--contact-band-m", type=float, help="pairwise; default: 2 x perturbation")
+    g.add_argument("--colinearity-m", type=float, help="pairwise; default: 2 x perturbation")
+    g.add_argument(
+        "--sample-spacing-m",
+        type=float,
+        default=0.0015,
+        help="spacing of the mesh surface samples the label is evaluated on",
+    )
+    g.add_argument("--max-samples", type=int, default=120_000, help="surface samples at most")
+
+
+def label_params(args: argparse.Namespace):
+    from services.detection.training.antipodal import AntipodalParams, ReferenceParams
+
+    if args.label == "reference":
+        return ReferenceParams(
+            friction_cone_deg=args.friction_cone_deg,
+            min_viable=args.min_viable,
+            extremal_m=args.extremal_m,
+            voxel_m=args.voxel_m,
+            sample_spacing_m=args.sample_spacing_m,
+            max_samples=args.max_samples,
+        )
+    return AntipodalParams(
+        perturbation_m=args.perturbation_m,
+        normal_tolerance_deg=args.normal_tolerance_deg,
+        contact_band_m=args.contact_band_m,
+        colinearity_m=args.colinearity_m,
+        sample_spacing_m=args.sample_spacing_m,
+        max_samples=args.max_samples,
+    )

@@ -2,6 +2,7 @@
 
 import hashlib
 import json
+from dataclasses import asdict
 
 import h5py
 import numpy as np
@@ -342,3 +343,39 @@ def test_int8_calibration_and_a_backend_paired_against_float32_torch(tiny_datase
     assert (b["backend"], b["precision"]) == ("torch", "float32")
     assert b["accuracy"] == pytest.approx(r["accuracy"]) and "accuracy_difference_ci95" in b
     assert r["weights_sha256"] == doc["weights_sha256"] and r["machine"]["cpu"]["model"]
+
+
+def test_generation_with_the_reference_label_drops_disputed_candidates(tmp_path):
+    from services.detection.training.antipodal import ReferenceParams
+    from services.detection.training.relabel import run_relabel
+
+    objs = resolve_object_set("proc_box_000,065-e_cups")
+    specs = shard_specs(objs, 2, 7, "real", **TINY, label="reference", label_samplings=2)
+    manifest = run_generation(specs, tmp_path / "ref", workers=1, progress=False)
+    assert manifest["shards"] == 4 and manifest["examples"] > 0
+    assert manifest["label"]["label"] == "reference" and manifest["label"]["samplings"] == 2
+    assert manifest["label"]["params"] == asdict(ReferenceParams())
+    for path in (tmp_path / "ref").glob("*.h5"):
+        with h5py.File(path, "r") as f:
+            assert f.attrs["label"] == "reference"
+            s = json.loads(f.attrs["summary"])
+            assert s["examples"] <= s["candidates"] - s["disputed"]
+    assert manifest["disputed_dropped"] == sum(
+        json.loads(h5py.File(p, "r").attrs["summary"])["disputed"]
+        for p in (tmp_path / "ref").glob("*.h5")
+    )
+    # One folder, one recipe: the other label (or another sampling) is refused there.
+    other = shard_specs(objs, 3, 7, "real", **TINY, label="pairwise")
+    with pytest.raises(InvalidArgumentError) as info:
+        run_generation(other, tmp_path / "ref", workers=1, progress=False)
+    assert info.value.field == "label"
+    more = shard_specs(objs, 3, 7, "real", **TINY, label="reference", label_samplings=3)
+    with pytest.raises(InvalidArgumentError, match="label_samplings"):
+        run_generation(more, tmp_path / "ref", workers=1, progress=False)
+    with pytest.raises(InvalidArgumentError, match="label"):
+        shard_specs(objs, 1, 7, "real", label="other")
+    # Relabelling under the same label reproduces the stored labels (the first sampling).
+    same = run_relabel(
+        tmp_path / "ref", tmp_path / "same", ReferenceParams(), 1, False, label="reference"
+    )
+    assert same["relabel"]["label"] == "reference" and same["relabel"]["changed"] == 0

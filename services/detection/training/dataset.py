@@ -20,12 +20,13 @@ import logging
 import os
 import time
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import h5py
 import numpy as np
 
+from graspd.schema.errors import InvalidArgumentError
 from graspd.schema.files import write_atomic
 from services.common.objects import ObjectInfo, load_mesh
 from services.common.progress import progress as progress_bar
@@ -33,7 +34,12 @@ from services.detection.candidates import sample_grasp_candidates
 from services.detection.hand import HandGeometry
 from services.detection.images import channel_names, grasp_images
 from services.detection.params import CandidateParams, ImageParams
-from services.detection.training.antipodal import AntipodalParams, MeshSurface, antipodal_labels
+from services.detection.training.antipodal import (
+    AntipodalParams,
+    MeshSurface,
+    ReferenceParams,
+    label_candidates,
+)
 from services.detection.training.views import NoiseModel, stereo_view_cloud
 
 log = logging.getLogger("graspd.dataset")
@@ -50,6 +56,12 @@ class ShardSpec:
     # Keep at most this many examples per view (half positive), so that easy objects with
     # hundreds of positives per view do not dominate the dataset.
     max_examples: int = 100
+    # The label (antipodal.py: "pairwise" or "reference"), its parameters, and on how many
+    # independent samplings of the mesh surface it is evaluated: a candidate the samplings
+    # dispute is dropped, not stored under a label a resampling would flip.
+    label: str = "pairwise"
+    label_params: AntipodalParams | ReferenceParams = field(default_factory=AntipodalParams)
+    label_samplings: int = 1
 
     @property
     def split(self) -> str:
@@ -75,23 +87,39 @@ def skip_reason(mesh, hand: HandGeometry) -> str | None:
     return None
 
 
-_MESHES: dict[str, tuple[object, MeshSurface | None, str | None]] = {}
+_MESHES: dict[tuple, tuple[object, list[MeshSurface], str | None]] = {}
 
 
-def _mesh_for(obj: ObjectInfo, hand: HandGeometry):
-    if obj.name not in _MESHES:
+def _mesh_for(spec: ShardSpec, hand: HandGeometry):
+    """The object's mesh, its label_samplings surface samplings (seeds 0, 1, ...) and why it
+    cannot be used, if it cannot."""
+    key = (spec.object.name, spec.label_params, spec.label_samplings)
+    if key not in _MESHES:
         try:
-            mesh = load_mesh(obj)
+            mesh = load_mesh(spec.object)
             reason = skip_reason(mesh, hand)
         except Exception as exc:  # whatever makes a mesh unusable skips it, with the reason
             mesh, reason = None, f"unreadable mesh: {exc}"
-        surface = MeshSurface.from_trimesh(mesh, _ANTIPODAL) if reason is None else None
+        surfaces = (
+            [
+                MeshSurface.from_trimesh(mesh, spec.label_params, seed=s)
+                for s in range(spec.label_samplings)
+            ]
+            if reason is None
+            else []
+        )
         _MESHES.clear()  # one object at a time per worker keeps memory flat
-        _MESHES[obj.name] = (mesh, surface, reason)
-    return _MESHES[obj.name]
+        _MESHES[key] = (mesh, surfaces, reason)
+    return _MESHES[key]
 
 
-_ANTIPODAL = AntipodalParams()
+def stable_labels(grasps, surfaces: list[MeshSurface], hand: HandGeometry, spec: ShardSpec):
+    """(labels, undisputed): the label on the first sampling, and where every sampling
+    agrees with it."""
+    votes = np.stack(
+        [label_candidates(grasps, s, hand, spec.label, spec.label_params) for s in surfaces]
+    )
+    return votes[0], (votes == votes[0]).all(axis=0)
 
 
 def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
@@ -107,7 +135,7 @@ def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
         return {"shard": spec.filename, "status": "skipped", **json.loads(skip_path.read_text())}
     hand = HandGeometry()
     t0 = time.perf_counter()
-    mesh, surface, reason = _mesh_for(spec.object, hand)
+    mesh, surfaces, reason = _mesh_for(spec, hand)
     if reason is not None:
         doc = {"object": spec.object.name, "reason": reason}
         write_atomic(skip_path, json.dumps(doc))
@@ -127,8 +155,8 @@ def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
         max_aperture=None,
     )
     cs = sample_grasp_candidates(cloud, hand, params)
-    labels = antipodal_labels(cs.grasps, surface, hand, _ANTIPODAL)
-    pos, neg = np.flatnonzero(labels), np.flatnonzero(~labels)
+    labels, undisputed = stable_labels(cs.grasps, surfaces, hand, spec)
+    pos, neg = np.flatnonzero(labels & undisputed), np.flatnonzero(~labels & undisputed)
     keep_n = min(len(pos), len(neg), spec.max_examples // 2)
     keep = np.sort(
         np.concatenate(
@@ -152,6 +180,7 @@ def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
         "seed": spec.seed,
         "candidates": len(cs.grasps),
         "positives": len(pos),
+        "disputed": int((~undisputed).sum()),
         "examples": len(keep),
         "seconds": round(time.perf_counter() - t0, 3),
     }
@@ -179,7 +208,8 @@ def _write_shard(path: Path, images, kappler, labels, grasps, spec: ShardSpec, s
         f.attrs["images_channels"] = json.dumps(channel_names("15"))
         f.attrs["kappler_channels"] = json.dumps(channel_names("kappler"))
         f.attrs["spec"] = json.dumps({**asdict(spec), "object": asdict(spec.object)})
-        f.attrs["label_params"] = json.dumps(asdict(_ANTIPODAL))
+        f.attrs["label"] = spec.label
+        f.attrs["label_params"] = json.dumps(asdict(spec.label_params))
     os.replace(tmp, path)
 
 
@@ -190,12 +220,49 @@ def shard_specs(
     kind: str,
     samples_per_view: int = 60,
     max_examples: int = 100,
+    label: str = "pairwise",
+    label_params: AntipodalParams | ReferenceParams | None = None,
+    label_samplings: int = 1,
 ) -> list[ShardSpec]:
+    if label_params is None:
+        label_params = ReferenceParams() if label == "reference" else AntipodalParams()
+    expected = ReferenceParams if label == "reference" else AntipodalParams
+    if label not in ("reference", "pairwise"):
+        raise InvalidArgumentError("label", f"must be reference or pairwise, got {label!r}")
+    if not isinstance(label_params, expected):
+        raise InvalidArgumentError("label_params", f"{label} takes {expected.__name__}")
+    if label_samplings < 1:
+        raise InvalidArgumentError("label_samplings", f"must be at least 1, got {label_samplings}")
     return [
-        ShardSpec(o, v, seed, kind, samples_per_view, max_examples)
+        ShardSpec(
+            o, v, seed, kind, samples_per_view, max_examples, label, label_params, label_samplings
+        )
         for o in objects
         for v in range(views)
     ]
+
+
+def check_resumable(specs: list[ShardSpec], out: Path) -> None:
+    """Refuse to add shards to a folder whose shards were made with other settings (seed,
+    kind, sampling, label): one dataset, one recipe. The object and view may differ."""
+    if not specs:
+        return
+    want = asdict(specs[0])
+    for path in sorted(out.glob("*.h5")):
+        with h5py.File(path, "r") as f:
+            have = json.loads(f.attrs["spec"])
+        for key, value in want.items():
+            if key in ("object", "view"):
+                continue
+            # Shards from before labels were named hold the pairwise label, sampled once.
+            before = have.get(key, asdict(ShardSpec(specs[0].object, 0, 0, "real"))[key])
+            if before != json.loads(json.dumps(value)):
+                raise InvalidArgumentError(
+                    key,
+                    f"{out} holds shards made with {key}={before!r}, this run asks for "
+                    f"{value!r}: generate into another --out",
+                )
+        return
 
 
 def run_generation(
@@ -209,6 +276,7 @@ def run_generation(
     and write manifest.json. Returns the manifest."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    check_resumable(specs, out)
     results: list[dict] = []
     bar = progress_bar(len(specs), "shards", "shard", enabled=progress)
     for res in _map_shards(specs, str(out), workers, scheduler):
@@ -217,6 +285,13 @@ def run_generation(
         bar.set_postfix(examples=sum(r.get("examples", 0) for r in results))
     bar.close()
     manifest = summarize(results)
+    if specs:
+        first = specs[0]
+        manifest["label"] = {
+            "label": first.label,
+            "params": asdict(first.label_params),
+            "samplings": first.label_samplings,
+        }
     write_atomic(out / "manifest.json", json.dumps(manifest, indent=1))
     return manifest
 
@@ -250,6 +325,8 @@ def summarize(results: list[dict]) -> dict:
         "examples_by_split": by_split,
         "candidates": sum(r["candidates"] for r in made),
         "positives_before_balancing": sum(r["positives"] for r in made),
+        # candidates dropped because independent samplings of the surface disputed their label
+        "disputed_dropped": sum(r.get("disputed", 0) for r in made),
     }
 
 

@@ -26,20 +26,27 @@ from services.common.objects import ObjectInfo, load_mesh
 from services.common.progress import progress as progress_bar
 from services.detection.grasps import Grasps
 from services.detection.hand import HandGeometry
-from services.detection.training.antipodal import AntipodalParams, MeshSurface, antipodal_labels
+from services.detection.training.antipodal import (
+    AntipodalParams,
+    MeshSurface,
+    ReferenceParams,
+    label_candidates,
+)
 from services.detection.training.dataset import summarize
 
 _SURFACE: dict[str, MeshSurface] = {}
 
 
-def _surface(obj: ObjectInfo, params: AntipodalParams) -> MeshSurface:
+def _surface(obj: ObjectInfo, params: AntipodalParams | ReferenceParams) -> MeshSurface:
     if obj.name not in _SURFACE:
         _SURFACE.clear()  # shards come object by object: one mesh per worker at a time
         _SURFACE[obj.name] = MeshSurface.from_trimesh(load_mesh(obj), params)
     return _SURFACE[obj.name]
 
 
-def relabel_shard(src: str, out_dir: str, params: AntipodalParams) -> dict:
+def relabel_shard(
+    src: str, out_dir: str, params: AntipodalParams | ReferenceParams, label: str = "pairwise"
+) -> dict:
     """Copy one shard with its labels recomputed (or find it done). Returns its summary."""
     dst = Path(out_dir) / Path(src).name
     if dst.exists():
@@ -56,11 +63,12 @@ def relabel_shard(src: str, out_dir: str, params: AntipodalParams) -> dict:
             f["widths"][...].astype(np.float64),
         )
         new = (
-            antipodal_labels(grasps, _surface(obj, params), HandGeometry(), params)
+            label_candidates(grasps, _surface(obj, params), HandGeometry(), label, params)
             if len(old)
             else old
         )
         summary["relabel"] = {
+            "label": label,
             "params": asdict(params),
             "positives": int(new.sum()),
             "stored_positives": int(old.sum()),
@@ -75,23 +83,25 @@ def relabel_shard(src: str, out_dir: str, params: AntipodalParams) -> dict:
             for key, value in f.attrs.items():
                 g.attrs[key] = value
             g.attrs["summary"] = json.dumps(summary)
+            g.attrs["label"] = label
             g.attrs["label_params"] = json.dumps(asdict(params))
     os.replace(tmp, dst)
     return {"shard": dst.name, "status": "made", **summary}
 
 
-def _map(shards: list[str], out: str, params: AntipodalParams, workers: int) -> Iterator[dict]:
+def _map(shards: list[str], out: str, params, workers: int, label: str) -> Iterator[dict]:
     from services.detection.parallel import map_unordered
 
-    yield from map_unordered(relabel_shard, shards, workers, out, params)
+    yield from map_unordered(relabel_shard, shards, workers, out, params, label)
 
 
 def run_relabel(
     data_dir: str | Path,
     out_dir: str | Path,
-    params: AntipodalParams,
+    params: AntipodalParams | ReferenceParams,
     workers: int = 0,
     progress: bool = True,
+    label: str = "pairwise",
 ) -> dict:
     """Relabel every shard of ``data_dir`` into ``out_dir`` and write its manifest.json."""
     src, out = Path(data_dir), Path(out_dir)
@@ -108,7 +118,7 @@ def run_relabel(
             write_atomic(out / skip.name, skip.read_text())
     results = []
     bar = progress_bar(len(shards), "relabel", "shard", enabled=progress)
-    for res in _map(shards, str(out), params, workers):
+    for res in _map(shards, str(out), params, workers, label):
         results.append(res)
         bar.update(1)
     bar.close()
@@ -118,6 +128,7 @@ def run_relabel(
     made = [r for r in results if "relabel" in r]
     manifest["relabel"] = {
         "source": str(src),
+        "label": label,
         "params": asdict(params),
         "positives": sum(r["relabel"]["positives"] for r in made),
         "stored_positives": sum(r["relabel"]["stored_positives"] for r in made),
