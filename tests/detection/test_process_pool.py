@@ -8,11 +8,11 @@ import time
 
 import pytest
 
+pytestmark = pytest.mark.processes  # starts child processes
+
 PARENT = """
 import os, sys, time
 from services.detection.parallel import process_pool
-
-pytestmark = pytest.mark.processes  # starts child processes
 
 pool = process_pool(1)
 fut = pool.submit(os.getpid)

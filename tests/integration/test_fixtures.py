@@ -9,13 +9,15 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from graspd.client import RobotClient
 from tests.paths import ROOT
 
+pytestmark = pytest.mark.processes  # starts child processes
+
 FAILING_TEST = """
 import os
-
-pytestmark = pytest.mark.processes  # starts child processes
 from pathlib import Path
 
 
