@@ -44,6 +44,7 @@ from services.detection.training.antipodal import (
 from services.detection.training.dataset import skip_reason
 from services.robot.object_models import VHACD_PARAMS, read_hulls_obj
 from services.robot.settings import ControlSettings, PhysicsSettings
+from services.robot.world import configure_physics
 
 LABELS = {"pairwise": AntipodalParams(), "reference": ReferenceParams()}
 CLOSE_S, LIFT_S, HOLD_S, LIFT_M = 0.6, 1.0, 0.5, 0.10
@@ -209,13 +210,7 @@ def measure(objects, views: int, per_class: int, samples: int, seed: int, cache:
         surfaces = {k: MeshSurface.from_trimesh(mesh, p) for k, p in LABELS.items()}
         client = pb.connect(pb.DIRECT)
         try:
-            pb.setGravity(0, 0, -physics.gravity_mps2, physicsClientId=client)
-            pb.setPhysicsEngineParameter(
-                fixedTimeStep=physics.time_step_s,
-                numSolverIterations=physics.solver_iterations,
-                deterministicOverlappingPairs=1,
-                physicsClientId=client,
-            )
+            configure_physics(client, physics)
             body = _object_body(
                 client, vhacd_parts(mesh, cache, obj.name), obj.mass_kg or 0.2, physics
             )

@@ -13,6 +13,7 @@ from benchmarks.label_physics import FloatingHand, _object_body, trial
 from graspd.schema.transforms import quaternions_from_rotations
 from services.detection.hand import HandGeometry
 from services.robot.settings import ControlSettings, PhysicsSettings
+from services.robot.world import configure_physics
 
 PHYSICS = PhysicsSettings()
 
@@ -21,12 +22,7 @@ PHYSICS = PhysicsSettings()
 def world():
     client = pb.connect(pb.DIRECT)
     try:
-        pb.setGravity(0, 0, -PHYSICS.gravity_mps2, physicsClientId=client)
-        pb.setPhysicsEngineParameter(
-            fixedTimeStep=PHYSICS.time_step_s,
-            numSolverIterations=PHYSICS.solver_iterations,
-            physicsClientId=client,
-        )
+        configure_physics(client, PHYSICS)
         box = trimesh.creation.box(extents=[0.05, 0.07, 0.1])
         body = _object_body(client, [np.asarray(box.vertices)], 0.1, PHYSICS)
         yield client, FloatingHand(client, HandGeometry(), PHYSICS), body

@@ -88,6 +88,27 @@ class MeshSurface:
         return cls(np.asarray(points), normals, NeighborIndex(np.asarray(points)), density)
 
 
+def _closing_sides(grasps: Grasps, surface: MeshSurface, hand: HandGeometry):
+    """The mesh samples in each candidate's closing region: (candidate of each, its hand-frame
+    coordinates, each candidate's lowest and highest y (where the left and the right finger
+    first touch), the normal's component along the closing direction); None when empty."""
+    n = len(grasps)
+    if n == 0:
+        return None
+    region = points_in_closing_regions(grasps, surface.points, surface.index, hand)
+    if len(region.candidate) == 0:
+        return None
+    c = region.candidate
+    local = region.local.astype(np.float64)
+    lo = np.full(n, np.inf)
+    hi = np.full(n, -np.inf)
+    np.minimum.at(lo, c, local[:, 1])
+    np.maximum.at(hi, c, local[:, 1])
+    rot = np.take(grasps.rotations, c, axis=0)
+    n_y = np.einsum("pi,pi->p", rot[:, :, 1], np.take(surface.normals, region.point, axis=0))
+    return c, local, lo, hi, n_y
+
+
 def antipodal_labels(
     grasps: Grasps,
     surface: MeshSurface,
@@ -98,20 +119,12 @@ def antipodal_labels(
     params = params or AntipodalParams()
     n = len(grasps)
     labels = np.zeros(n, dtype=bool)
-    if n == 0:
+    sides = _closing_sides(grasps, surface, hand)
+    if sides is None:
         return labels
-    region = points_in_closing_regions(grasps, surface.points, surface.index, hand)
-    if len(region.candidate) == 0:
-        return labels
-    c = region.candidate
-    y = region.local[:, 1].astype(np.float64)
-    lo = np.full(n, np.inf)
-    hi = np.full(n, -np.inf)
-    np.minimum.at(lo, c, y)
-    np.maximum.at(hi, c, y)
+    c, local, lo, hi, n_y = sides
+    y = local[:, 1]
     band = params.band
-    rot = np.take(grasps.rotations, c, axis=0)
-    n_y = np.einsum("pi,pi->p", rot[:, :, 1], np.take(surface.normals, region.point, axis=0))
     cos_tol = np.cos(np.radians(params.normal_tolerance_deg))
     # Outward normals face the finger that touches them: -y on the left, +y on the right.
     left = (y <= lo[c] + band) & (n_y <= -cos_tol)
@@ -119,7 +132,8 @@ def antipodal_labels(
     if not left.any() or not right.any():
         return labels
     cell = params.cell
-    ij = np.floor(region.local[:, [0, 2]] / cell).astype(np.int64)
+    # In float32, as the stored datasets' labels were computed (cell boundaries are exact there).
+    ij = np.floor(local[:, [0, 2]].astype(np.float32) / cell).astype(np.int64)
     span = int(np.ceil(max(hand.depth, hand.height) / cell)) + 4
 
     def keys(cand: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -184,20 +198,11 @@ def reference_labels(
     params = params or ReferenceParams()
     n = len(grasps)
     labels = np.zeros(n, dtype=bool)
-    if n == 0:
+    sides = _closing_sides(grasps, surface, hand)
+    if sides is None:
         return labels
-    region = points_in_closing_regions(grasps, surface.points, surface.index, hand)
-    if len(region.candidate) == 0:
-        return labels
-    c = region.candidate
-    local = region.local.astype(np.float64)
+    c, local, lo, hi, n_y = sides
     y = local[:, 1]
-    lo = np.full(n, np.inf)
-    hi = np.full(n, -np.inf)
-    np.minimum.at(lo, c, y)
-    np.maximum.at(hi, c, y)
-    rot = np.take(grasps.rotations, c, axis=0)
-    n_y = np.einsum("pi,pi->p", rot[:, :, 1], np.take(surface.normals, region.point, axis=0))
     cos_cone = np.cos(np.radians(params.friction_cone_deg))
     # Outward normals face the finger that meets them: -y on the left, +y on the right.
     left = (y < lo[c] + params.extremal_m) & (n_y < -cos_cone)
