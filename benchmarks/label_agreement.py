@@ -41,7 +41,10 @@ from services.detection.training.views import NoiseModel, stereo_view_cloud
 
 VARIANTS = {
     "pairwise, 1.5 mm samples": ("pairwise", AntipodalParams()),
-    "reference, 1.5 mm samples": ("reference", ReferenceParams()),
+    "reference, 1.5 mm samples": (
+        "reference",
+        replace(ReferenceParams(), sample_spacing_m=0.0015, max_samples=120_000),
+    ),
     "reference, 1.0 mm samples": (
         "reference",
         replace(ReferenceParams(), sample_spacing_m=0.001, max_samples=300_000),
@@ -127,6 +130,21 @@ def measure(objects, views: int, samplings: int, samples: int, seed: int) -> dic
                 (all_.min(axis=0) != all_.max(axis=0))[balanced].mean()
             ),
         }
+        if samplings >= 3:
+            # The generator's --label-samplings K-1: keep what samplings 0..K-2 agree on, and
+            # compare it with sampling K-1, which took no part in the choice.
+            kept = (all_[: samplings - 1] == all_[0]).all(axis=0)
+            same = all_[samplings - 1] == all_[0]
+            rows[k].update(
+                {
+                    "kept_after_dropping": float(kept.mean()),
+                    "heldout_agreement_after_dropping": float(same[kept].mean()),
+                    "balanced_kept_after_dropping": float(kept[balanced].mean()),
+                    "balanced_heldout_agreement_after_dropping": float(
+                        same[kept & balanced].mean()
+                    ),
+                }
+            )
     return {"variants": rows, "skipped": skipped, "objects": len(objects) - len(skipped)}
 
 
@@ -159,6 +177,18 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['positive_share']:6.3f} {r['balanced_examples']:8d} "
             f"{r['balanced_pair_agreement_mean']:7.4f} {r['balanced_disputed_share']:8.4f}"
         )
+    if a.samplings >= 3:
+        print(
+            f"dropping what samplings 0-{a.samplings - 2} dispute, against sampling "
+            f"{a.samplings - 1}:"
+        )
+        for k, r in doc["variants"].items():
+            print(
+                f"{k:28s} kept {r['kept_after_dropping']:.4f} agree "
+                f"{r['heldout_agreement_after_dropping']:.4f}; balanced kept "
+                f"{r['balanced_kept_after_dropping']:.4f} agree "
+                f"{r['balanced_heldout_agreement_after_dropping']:.4f}"
+            )
     if a.json:
         write_atomic(Path(a.json), json.dumps(doc, indent=1))
     return 0

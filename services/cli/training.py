@@ -317,8 +317,8 @@ def _emit(args: argparse.Namespace, doc: dict) -> None:
         print(json.dumps(doc, indent=1))
 
 
-DEFAULT_LABEL = "pairwise"
-DEFAULT_LABEL_SAMPLINGS = 1
+DEFAULT_LABEL = "reference"
+DEFAULT_LABEL_SAMPLINGS = 3
 
 
 def add_label_arguments(p: argparse.ArgumentParser, samplings: bool) -> None:
@@ -330,7 +330,8 @@ def add_label_arguments(p: argparse.ArgumentParser, samplings: bool) -> None:
         choices=("reference", "pairwise"),
         default=DEFAULT_LABEL,
         help="reference: atenpas/gpd's full-antipodal test; pairwise: a left and a right "
-        f"contact on one line along the closing direction (default: {DEFAULT_LABEL})",
+        f"contact on one line along the closing direction (default: {DEFAULT_LABEL}; "
+        "relabel: the label to compute)",
     )
     if samplings:
         g.add_argument(
@@ -353,29 +354,35 @@ def add_label_arguments(p: argparse.ArgumentParser, samplings: bool) -> None:
     g.add_argument(
         "--sample-spacing-m",
         type=float,
-        default=0.0015,
-        help="spacing of the mesh surface samples the label is evaluated on",
+        help="spacing of the mesh surface samples the label is evaluated on (default: "
+        "reference 1 mm, pairwise 1.5 mm)",
     )
-    g.add_argument("--max-samples", type=int, default=120_000, help="surface samples at most")
+    g.add_argument(
+        "--max-samples", type=int, help="surface samples at most (reference 300,000, "
+        "pairwise 120,000)"
+    )  # fmt: skip
 
 
 def label_params(args: argparse.Namespace):
     from services.detection.training.antipodal import AntipodalParams, ReferenceParams
 
+    sampling = {
+        k: v
+        for k, v in (("sample_spacing_m", args.sample_spacing_m), ("max_samples", args.max_samples))
+        if v is not None
+    }
     if args.label == "reference":
         return ReferenceParams(
             friction_cone_deg=args.friction_cone_deg,
             min_viable=args.min_viable,
             extremal_m=args.extremal_m,
             voxel_m=args.voxel_m,
-            sample_spacing_m=args.sample_spacing_m,
-            max_samples=args.max_samples,
+            **sampling,
         )
     return AntipodalParams(
         perturbation_m=args.perturbation_m,
         normal_tolerance_deg=args.normal_tolerance_deg,
         contact_band_m=args.contact_band_m,
         colinearity_m=args.colinearity_m,
-        sample_spacing_m=args.sample_spacing_m,
-        max_samples=args.max_samples,
+        **sampling,
     )

@@ -130,7 +130,8 @@ def test_reference_nothing_between_the_fingers_is_negative(box_surface):
 
 
 def test_min_viable_counts_as_the_references_surface_area():
-    # 6 points of a 3 mm voxel grid: 54 mm^2, 24 samples at 1.5 mm spacing.
+    # 6 points of a 3 mm voxel grid: 54 mm^2, 54 samples at 1 mm spacing, 24 at 1.5 mm.
+    assert REF.min_samples(1.0 / 0.001**2) == 54
     assert REF.min_samples(1.0 / 0.0015**2) == 24
     assert REF.min_samples(1.0 / 0.003**2) == 6
 

@@ -65,7 +65,8 @@ def tiny_dataset(tmp_path_factory):
     out = tmp_path_factory.mktemp("ds")
     objs = resolve_object_set("065-e_cups,proc_box_000,002_master_chef_can")
     objs.append(ObjectInfo("urdf_9999", "other", source="random_urdfs"))  # no such file
-    specs = shard_specs(objs, 5, 7, "real", **TINY)
+    # Today's pairwise label, sampled once: the relabel and sensitivity tests below relabel it.
+    specs = shard_specs(objs, 5, 7, "real", **TINY, label="pairwise", label_samplings=1)
     manifest = run_generation(specs, out, workers=2, progress=False)
     return out, specs, manifest
 

@@ -163,15 +163,17 @@ class ReferenceParams:
 
     The reference counts points of a cloud voxelized at ``voxel_m``; here the mesh is sampled
     densely, so ``min_viable`` is counted as surface area: min_viable x voxel_m^2 of viable
-    surface, in samples at the surface's density (24 samples at 1.5 mm spacing).
+    surface, in samples at the surface's density (54 samples at 1 mm spacing).
     """
 
     friction_cone_deg: float = 20.0  # cfg/generate_data.cfg: friction_coeff
     min_viable: int = 6  # cfg/generate_data.cfg: min_viable
     extremal_m: float = 0.003  # candidate/hand_set.cpp: the extremal threshold of the label
     voxel_m: float = 0.003  # cfg/generate_data.cfg: voxel_size, at which min_viable counts
-    sample_spacing_m: float = 0.0015
-    max_samples: int = 120_000
+    # 1 mm samples: with three samplings voting (dataset.py), two labellings agree on 99.7% of
+    # the candidates (docs/training.md, "The labels"); 1.5 mm leaves 99.66%.
+    sample_spacing_m: float = 0.001
+    max_samples: int = 300_000
 
     def __post_init__(self) -> None:
         for name in ("friction_cone_deg", "extremal_m", "voxel_m", "sample_spacing_m"):

@@ -58,7 +58,8 @@ class ShardSpec:
     max_examples: int = 100
     # The label (antipodal.py: "pairwise" or "reference"), its parameters, and on how many
     # independent samplings of the mesh surface it is evaluated: a candidate the samplings
-    # dispute is dropped, not stored under a label a resampling would flip.
+    # dispute is dropped, not stored under a label a resampling would flip. These defaults
+    # describe shards made before labels were named; shard_specs gives new ones theirs.
     label: str = "pairwise"
     label_params: AntipodalParams | ReferenceParams = field(default_factory=AntipodalParams)
     label_samplings: int = 1
@@ -220,10 +221,12 @@ def shard_specs(
     kind: str,
     samples_per_view: int = 60,
     max_examples: int = 100,
-    label: str = "pairwise",
+    label: str = "reference",
     label_params: AntipodalParams | ReferenceParams | None = None,
-    label_samplings: int = 1,
+    label_samplings: int = 3,
 ) -> list[ShardSpec]:
+    """One spec per (object, view). The default label is the stable one: the reference's,
+    voted on three samplings of the surface (docs/training.md, "The labels")."""
     if label_params is None:
         label_params = ReferenceParams() if label == "reference" else AntipodalParams()
     expected = ReferenceParams if label == "reference" else AntipodalParams
