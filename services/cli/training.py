@@ -285,7 +285,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         return 0
     print(
         f"{result['examples']} examples ({result['split']}): accuracy "
-        f"{result['accuracy']:.3f}, recall at 99% precision {result['rahp_99']:.3f}"
+        f"{result['accuracy']:.3f}, recall at 99% precision {result['rahp_99']:.3f}, at 95% "
+        f"{result['rahp_95']:.3f}, average precision {result['ap']:.3f}"
     )
     if result.get("accuracy_ci95"):
         a, r = result["accuracy_ci95"], result["rahp_99_ci95"]

@@ -56,3 +56,32 @@ def test_a_better_net_shows_as_a_positive_paired_difference():
     assert d["rahp_99_difference_ci95"][0] > 0
     same = cluster_bootstrap(scores, labels, clusters, baseline=scores, samples=100)
     assert same["rahp_99_difference_ci95"] == [0.0, 0.0]
+
+
+def test_average_precision_and_rahp_95_on_rankings_whose_answer_is_known():
+    from services.detection.training.metrics import average_precision, summary
+
+    labels = np.array([1, 1, 0, 1, 0, 0])
+    perfect = np.array([0.9, 0.8, 0.3, 0.7, 0.2, 0.1])
+    assert average_precision(perfect, labels) == 1.0
+    # ranked 1, 0, 1, 1, 0, 0: AP = (1/3)(1 + 2/3 + 3/4); at 95% precision only the first
+    mixed = np.array([0.9, 0.6, 0.8, 0.5, 0.2, 0.1])
+    assert abs(average_precision(mixed, labels) - (1 + 2 / 3 + 3 / 4) / 3) < 1e-12
+    s = summary(mixed, labels)
+    assert s["rahp_95"] == 1 / 3 and s["rahp_99"] == 1 / 3
+    assert s["ap"] == average_precision(mixed, labels)
+
+
+def test_unit_weights_give_the_plain_metrics():
+    from services.detection.training.metrics import _weighted_metrics, summary
+
+    scores, labels, _ = scored_views(40, 25, 0.35, 3)
+    order, last, correct = _ranked(scores, labels)
+    acc, r99, r95, ap = _weighted_metrics(np.ones(len(scores)), labels.astype(bool), order, last,
+                                          correct)  # fmt: skip
+    s = summary(scores, labels)
+    assert (acc, r99, r95) == (s["accuracy"], s["rahp_99"], s["rahp_95"])
+    assert abs(ap - s["ap"]) < 1e-12
+    boot = cluster_bootstrap(scores, labels, np.repeat(np.arange(40), 25), samples=200)
+    for name in ("rahp_95", "ap"):
+        assert boot[f"{name}_ci95"][0] <= s[name] <= boot[f"{name}_ci95"][1]

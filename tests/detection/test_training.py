@@ -180,6 +180,12 @@ def test_training_resumes_and_evaluation_reports_metrics(tiny_dataset, tmp_path,
     doc = json.loads(capsys.readouterr().out)
     assert doc["examples"] == len(test.labels)
     assert 0.0 <= doc["accuracy"] <= 1.0 and 0.0 <= doc["rahp_99"] <= 1.0
+    # RAHP at 95% and average precision beside them, each with its interval over views, and
+    # the intervals over objects
+    assert doc["rahp_99"] <= doc["rahp_95"] <= 1.0 and 0.0 <= doc["ap"] <= 1.0
+    for name in ("accuracy", "rahp_99", "rahp_95", "ap"):
+        assert len(doc[f"{name}_ci95"]) == 2
+    assert doc["resampled_objects"] >= 1 and set(doc["objects_ci95"]) >= {"accuracy", "ap"}
     assert doc["pr_points"] and {"precision", "recall", "threshold"} <= set(doc["pr_points"][0])
     args = ["evaluate", "--weights", str(weights), "--data", str(out), "--mirror-average"]
     assert main([*args, "--json"]) == 0

@@ -69,7 +69,7 @@ def evaluate(
             "mirror_average": base_mirror,
             "backend": base.backend,
             "precision": base.precision,
-            **{k: b[k] for k in ("accuracy", "rahp_99")},
+            **{k: b[k] for k in ("accuracy", "rahp_99", "rahp_95", "ap")},
         }
     if bootstrap:
         clusters = np.char.add(np.char.add(data.objects.astype(str), "/"), data.views.astype(str))
@@ -79,11 +79,25 @@ def evaluate(
         result.update(intervals)
         if base_scores is not None:
             result["baseline"].update(diffs)
+        # Beside it, the objects resampled: how the figure would move on other objects.
+        by_object = cluster_bootstrap(
+            scores, data.labels, data.objects.astype(str), base_scores, samples=bootstrap
+        )
+        result["resampled_objects"] = by_object.pop("clusters")
+        result["objects_ci95"] = {
+            k.removesuffix("_ci95"): v for k, v in by_object.items() if "difference" not in k
+        }
+        if base_scores is not None:
+            result["baseline"]["objects_difference_ci95"] = {
+                k.removesuffix("_difference_ci95"): v
+                for k, v in by_object.items()
+                if "difference" in k
+            }
     per_category = {}
     for cat in sorted(set(data.categories)):
         m = data.categories == cat
         s = summary(scores[m], data.labels[m], points=0)
-        per_category[cat] = {k: s[k] for k in ("examples", "accuracy", "rahp_99")}
+        per_category[cat] = {k: s[k] for k in ("examples", "accuracy", "rahp_99", "rahp_95", "ap")}
     return {
         "weights": str(weights) if weights else f"default ({clf.representation} channels)",
         "data": str(data_dir),

@@ -1,4 +1,5 @@
-"""Classification metrics of section IV-A: accuracy and recall at high precision (RAHP)."""
+"""Classification metrics of section IV-A: accuracy and recall at high precision (RAHP), plus
+RAHP at 95% precision and average precision (the area under the precision-recall steps)."""
 
 from __future__ import annotations
 
@@ -27,6 +28,14 @@ def recall_at_precision(scores: np.ndarray, labels: np.ndarray, precision: float
     return float(r[ok].max()) if ok.any() else 0.0
 
 
+def average_precision(scores: np.ndarray, labels: np.ndarray) -> float:
+    """Sum over the achievable thresholds of precision x the recall gained there."""
+    p, r, _ = precision_recall(scores, labels)
+    if not labels.astype(bool).any():
+        return 0.0
+    return float(np.sum(np.diff(np.r_[0.0, r]) * p))
+
+
 def summary(scores: np.ndarray, labels: np.ndarray, points: int = 50) -> dict:
     p, r, t = precision_recall(scores, labels)
     pick = np.unique(np.linspace(0, len(p) - 1, min(points, len(p))).astype(int))
@@ -35,6 +44,8 @@ def summary(scores: np.ndarray, labels: np.ndarray, points: int = 50) -> dict:
         "positives": int(labels.sum()),
         "accuracy": float(((scores >= 0.5) == labels.astype(bool)).mean()),
         "rahp_99": recall_at_precision(scores, labels, 0.99),
+        "rahp_95": recall_at_precision(scores, labels, 0.95),
+        "ap": average_precision(scores, labels),
         "pr_points": [
             {"threshold": float(t[i]), "precision": float(p[i]), "recall": float(r[i])}
             for i in pick
@@ -52,16 +63,40 @@ def _ranked(scores: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.ndar
     return order, last, correct
 
 
-def _weighted_rahp(
-    w: np.ndarray, y: np.ndarray, order: np.ndarray, last: np.ndarray, precision: float
-) -> float:
+def _weighted_curve(
+    w: np.ndarray, y: np.ndarray, order: np.ndarray, last: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(precision, true positives, positives) at each threshold, examples weighted by w."""
     ws, ys = w[order], y[order]
     tp = np.cumsum(ws * ys)[last]
     fp = np.cumsum(ws * ~ys)[last]
-    positives = tp[-1]
     with np.errstate(invalid="ignore", divide="ignore"):
-        ok = tp / (tp + fp) >= precision
+        precision = tp / (tp + fp)
+    return precision, tp, float(tp[-1])
+
+
+def _weighted_rahp(
+    w: np.ndarray, y: np.ndarray, order: np.ndarray, last: np.ndarray, precision: float
+) -> float:
+    p, tp, positives = _weighted_curve(w, y, order, last)
+    ok = p >= precision
     return float(tp[ok].max() / positives) if ok.any() and positives > 0 else 0.0
+
+
+def _weighted_metrics(w, y, order, last, correct) -> tuple[float, float, float, float]:
+    """(accuracy, RAHP@99, RAHP@95, AP) with examples weighted by w (a bootstrap draw)."""
+    p, tp, positives = _weighted_curve(w, y, order, last)
+    if positives <= 0:
+        return float((w * correct).sum() / w.sum()), 0.0, 0.0, 0.0
+    recall = tp / positives
+    p = np.nan_to_num(p)
+
+    def rahp(level: float) -> float:
+        ok = p >= level
+        return float(recall[ok].max()) if ok.any() else 0.0
+
+    ap = float(np.sum(np.diff(np.r_[0.0, recall]) * p))
+    return float((w * correct).sum() / w.sum()), rahp(0.99), rahp(0.95), ap
 
 
 def cluster_bootstrap(
@@ -85,25 +120,26 @@ def cluster_bootstrap(
     y = labels.astype(bool)
     _, inv = np.unique(clusters, return_inverse=True)
     k = int(inv.max()) + 1 if len(inv) else 0
+    names = ("accuracy", "rahp_99", "rahp_95", "ap")
     if k < 2:
-        return {"accuracy_ci95": None, "rahp_99_ci95": None, "clusters": k}
+        return {**{f"{n}_ci95": None for n in names}, "clusters": k}
+    if precision != 0.99:
+        raise ValueError("the intervals are of RAHP at 99% and 95% precision")
     nets = [_ranked(scores, labels)] + ([_ranked(baseline, labels)] if baseline is not None else [])
-    acc = np.empty((len(nets), samples))
-    rahp = np.empty((len(nets), samples))
+    draws = np.empty((len(nets), len(names), samples))
     rng = np.random.default_rng(seed)
     for b in range(samples):
         w = np.bincount(rng.integers(0, k, k), minlength=k).astype(np.float64)[inv]
-        total = w.sum()
         for j, (order, last, correct) in enumerate(nets):
-            acc[j, b] = (w * correct).sum() / total
-            rahp[j, b] = _weighted_rahp(w, y, order, last, precision)
+            draws[j, :, b] = _weighted_metrics(w, y, order, last, correct)
     q = [(1 - level) / 2, (1 + level) / 2]
 
     def span(v: np.ndarray) -> list[float]:
         return [float(x) for x in np.quantile(v, q)]
 
-    out = {"accuracy_ci95": span(acc[0]), "rahp_99_ci95": span(rahp[0]), "clusters": k}
+    out: dict = {f"{n}_ci95": span(draws[0, i]) for i, n in enumerate(names)}
+    out["clusters"] = k
     if baseline is not None:
-        out["accuracy_difference_ci95"] = span(acc[0] - acc[1])
-        out["rahp_99_difference_ci95"] = span(rahp[0] - rahp[1])
+        for i, n in enumerate(names):
+            out[f"{n}_difference_ci95"] = span(draws[0, i] - draws[1, i])
     return out
