@@ -23,7 +23,8 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
     gen.add_argument(
         "--objects",
         required=True,
-        help="train, test, cad, or a comma-separated list of object names",
+        help="train (YCB), large (YCB, procedural families and 1,000 rescaled random_urdfs), "
+        "validation, test, cad, or a comma-separated list of object names",
     )
     gen.add_argument("--views", type=int, required=True, help="stereo views per object")
     gen.add_argument("--seed", type=int, default=0)

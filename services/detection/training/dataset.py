@@ -77,9 +77,14 @@ class ShardSpec:
         return [self.seed, int.from_bytes(digest[:4], "little"), self.view]
 
 
-def skip_reason(mesh, hand: HandGeometry) -> str | None:
+def skip_reason(mesh, hand: HandGeometry, watertight: bool = False) -> str | None:
+    """Why a mesh cannot be used, or None. ``watertight``: the generated objects must be (the
+    YCB scans are kept as they are: 14 of the 51 have holes, which rendering and the labels'
+    surface samples tolerate)."""
     if len(mesh.faces) < 4 or mesh.area <= 1e-8:
         return "degenerate mesh (no area)"
+    if watertight and not mesh.is_watertight:
+        return "not watertight"
     extents = np.sort(mesh.bounding_box_oriented.primitive.extents)
     if extents[0] < 1e-4:
         return "degenerate mesh (flat)"
@@ -98,7 +103,7 @@ def _mesh_for(spec: ShardSpec, hand: HandGeometry):
     if key not in _MESHES:
         try:
             mesh = load_mesh(spec.object)
-            reason = skip_reason(mesh, hand)
+            reason = skip_reason(mesh, hand, watertight=spec.object.source != "ycb")
         except Exception as exc:  # whatever makes a mesh unusable skips it, with the reason
             mesh, reason = None, f"unreadable mesh: {exc}"
         surfaces = (
