@@ -35,7 +35,15 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         help="noisy or ideal views (default: cad for --objects cad, else real)",
     )
     gen.add_argument("--samples-per-view", type=int, default=60)
-    gen.add_argument("--max-examples", type=int, default=100, help="per view, balanced")
+    gen.add_argument(
+        "--max-examples", type=int, default=100, help="per view, positives and negatives"
+    )
+    gen.add_argument(
+        "--negatives-per-positive",
+        type=int,
+        default=1,
+        help="negatives kept per positive in each view (1: balanced; 5: the reference's 5xNeg)",
+    )
     add_label_arguments(gen, samplings=True)
     gen.add_argument("--workers", type=int, default=0, help="processes (0: one per CPU)")
     gen.add_argument("--scheduler", help="Dask scheduler address (default: a process pool)")
@@ -88,6 +96,17 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         default="auto",
         help="where to train (auto: cuda where torch sees a GPU)",
     )
+    tr.add_argument(
+        "--hard-negatives-from",
+        metavar="WEIGHTS",
+        help="repeat the negatives this net scores highest in every epoch (hard negatives)",
+    )
+    tr.add_argument(
+        "--hard-negative-share", type=float, default=0.1, help="of the negatives (default 0.1)"
+    )
+    tr.add_argument(
+        "--hard-negative-copies", type=int, default=3, help="extra times each (default 3)"
+    )
     tr.add_argument("--views", type=_view_range, help=VIEWS_HELP)
     tr.add_argument("--quiet", action="store_true")
     add_json_argument(tr, "the result")
@@ -118,6 +137,11 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
     )
     ev.add_argument(
         "--baseline", help="another weights file scored on the same examples (paired differences)"
+    )
+    ev.add_argument(
+        "--ensemble",
+        help="more weights files, comma-separated, whose probabilities are averaged with "
+        "--weights' (an ensemble against one net: pair it with --baseline)",
     )
     add_backend_arguments(ev)
     ev.add_argument(
@@ -181,6 +205,7 @@ def cmd_dataset_generate(args: argparse.Namespace) -> int:
         args.label,
         label_params(args),
         args.label_samplings,
+        args.negatives_per_positive,
     )
     manifest = run_generation(
         specs, args.out, args.workers, args.scheduler, progress=not args.quiet
@@ -230,13 +255,30 @@ def cmd_train(args: argparse.Namespace) -> int:
         mirror=args.mirror,
         precision=args.precision,
         device=args.device,
+        hard_negative_copies=args.hard_negative_copies if args.hard_negatives_from else 0,
+        hard_negative_share=args.hard_negative_share,
     )
+    hard_scores = None
+    if args.hard_negatives_from:
+        from services.detection.classifier import GraspClassifier
+
+        hard_net = GraspClassifier.load(args.hard_negatives_from, args.channels)
+        hard_scores = hard_net.score(data.images)
     record = {
         "data": str(args.data),
         "views": None if views is None else [views.start, views.stop - 1],
+        "hard_negatives_from": args.hard_negatives_from,
     }
     meta = train(
-        data, args.out, args.channels, solver, test, args.init, not args.quiet, record=record
+        data,
+        args.out,
+        args.channels,
+        solver,
+        test,
+        args.init,
+        not args.quiet,
+        record=record,
+        hard_scores=hard_scores,
     )
     last = meta["curve"][-1] if meta["curve"] else {}
     _emit(
@@ -280,6 +322,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         bootstrap=args.bootstrap,
         views=args.views,
         baseline_one_pass=args.baseline_one_pass,
+        ensemble=[w for w in (args.ensemble or "").split(",") if w] or None,
     )
     if args.json:
         emit_json(args.json, result)

@@ -386,3 +386,43 @@ def test_generation_with_the_reference_label_drops_disputed_candidates(tmp_path)
         tmp_path / "ref", tmp_path / "same", ReferenceParams(), 1, False, label="reference"
     )
     assert same["relabel"]["label"] == "reference" and same["relabel"]["changed"] == 0
+
+
+def test_precision_aimed_options_negatives_hard_negatives_and_ensembles(tiny_dataset, tmp_path):
+    from services.detection.training.evaluate import evaluate
+    from services.detection.training.train import hard_negative_pool
+
+    # More negatives than positives, where the views have them.
+    objs = resolve_object_set("proc_box_000")
+    specs = shard_specs(
+        objs, 2, 7, "real", **TINY, label="pairwise", label_samplings=1, negatives_per_positive=3
+    )
+    manifest = run_generation(specs, tmp_path / "neg3", workers=1, progress=False)
+    data = load_split(tmp_path / "neg3", None)
+    assert manifest["examples"] > 0 and data.labels.mean() == pytest.approx(0.25)
+    with pytest.raises(InvalidArgumentError, match="negatives_per_positive"):
+        shard_specs(objs, 1, 7, "real", negatives_per_positive=0)
+    # Hard negatives: the highest-scored negatives repeated; none without copies.
+    labels = np.array([1, 0, 0, 0, 1, 0])
+    scores = np.array([0.9, 0.8, 0.1, 0.7, 0.6, 0.2])
+    solver = SolverParams(hard_negative_copies=2, hard_negative_share=0.5)
+    pool = hard_negative_pool(labels, scores, solver)
+    assert sorted(pool.tolist()) == [0, 1, 1, 1, 2, 3, 3, 3, 4, 5]
+    assert hard_negative_pool(labels, None, SolverParams()) == 6
+    with pytest.raises(InvalidArgumentError, match="hard_negatives_from"):
+        hard_negative_pool(labels, None, solver)
+    # An ensemble of one net with itself scores as the net alone.
+    out, _, _ = tiny_dataset
+    train_data, test = load_split(out, "train"), load_split(out, "test")
+    weights = tmp_path / "w.pt"
+    train(
+        train_data, weights, "15", SolverParams(iterations=3, batch_size=16), None, progress=False
+    )
+    hard = SolverParams(iterations=3, batch_size=16, hard_negative_copies=2)
+    scores = np.linspace(0, 1, len(train_data.labels))
+    meta = train(train_data, tmp_path / "h.pt", "15", hard, None, False, hard_scores=scores)
+    assert meta["iterations"] == 3 and meta["solver"]["hard_negative_copies"] == 2
+    one = evaluate(weights, out, "test", bootstrap=0)
+    two = evaluate(weights, out, "test", bootstrap=0, ensemble=[weights])
+    assert two["ensemble"] == [str(weights)] and one["ensemble"] is None
+    assert two["accuracy"] == one["accuracy"] and two["examples"] == len(test.labels)

@@ -63,6 +63,9 @@ class ShardSpec:
     label: str = "pairwise"
     label_params: AntipodalParams | ReferenceParams = field(default_factory=AntipodalParams)
     label_samplings: int = 1
+    # Negatives kept per positive (1: balanced; the reference shipped a "5xNeg" model): more
+    # of the negatives a view has, for training aimed at the top of the ranking.
+    negatives_per_positive: int = 1
 
     @property
     def split(self) -> str:
@@ -163,10 +166,14 @@ def generate_shard(spec: ShardSpec, out_dir: str) -> dict:
     cs = sample_grasp_candidates(cloud, hand, params)
     labels, undisputed = stable_labels(cs.grasps, surfaces, hand, spec)
     pos, neg = np.flatnonzero(labels & undisputed), np.flatnonzero(~labels & undisputed)
-    keep_n = min(len(pos), len(neg), spec.max_examples // 2)
+    ratio = spec.negatives_per_positive
+    keep_n = min(len(pos), len(neg) // ratio, spec.max_examples // (1 + ratio))
     keep = np.sort(
         np.concatenate(
-            [rng.choice(pos, keep_n, replace=False), rng.choice(neg, keep_n, replace=False)]
+            [
+                rng.choice(pos, keep_n, replace=False),
+                rng.choice(neg, keep_n * ratio, replace=False),
+            ]
         )
     )
     sub = cs.grasps[keep] if len(keep) else cs.grasps[:0]
@@ -229,6 +236,7 @@ def shard_specs(
     label: str = "reference",
     label_params: AntipodalParams | ReferenceParams | None = None,
     label_samplings: int = 3,
+    negatives_per_positive: int = 1,
 ) -> list[ShardSpec]:
     """One spec per (object, view). The default label is the stable one: the reference's,
     voted on three samplings of the surface (docs/training.md, "The labels")."""
@@ -241,9 +249,22 @@ def shard_specs(
         raise InvalidArgumentError("label_params", f"{label} takes {expected.__name__}")
     if label_samplings < 1:
         raise InvalidArgumentError("label_samplings", f"must be at least 1, got {label_samplings}")
+    if not isinstance(negatives_per_positive, int) or negatives_per_positive < 1:
+        raise InvalidArgumentError(
+            "negatives_per_positive", f"must be an integer >= 1, got {negatives_per_positive!r}"
+        )
     return [
         ShardSpec(
-            o, v, seed, kind, samples_per_view, max_examples, label, label_params, label_samplings
+            o,
+            v,
+            seed,
+            kind,
+            samples_per_view,
+            max_examples,
+            label,
+            label_params,
+            label_samplings,
+            negatives_per_positive,
         )
         for o in objects
         for v in range(views)

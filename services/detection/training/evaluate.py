@@ -30,6 +30,7 @@ def evaluate(
     baseline_backend: str | None = None,
     device: str = "cpu",
     baseline_precision: str | None = None,
+    ensemble: list[str | Path] | None = None,
 ) -> dict:
     """Metrics of one net on a split, with 95% intervals from resampling the views (``bootstrap``
     resamples, 0: none); with ``baseline_weights``, also that net's metrics on the same
@@ -40,7 +41,10 @@ def evaluate(
     ``backend`` / ``device``: where the net runs (backends.py). ``baseline_backend`` and
     ``baseline_precision`` run the baseline (by default the same weights as the net) on
     another backend or in another precision, so that a backend is paired against float32
-    torch on the same weights and examples."""
+    torch on the same weights and examples.
+
+    ``ensemble``: more weights files whose probabilities are averaged with the net's (an
+    ensemble of a few nets, paired against one with ``baseline_weights``)."""
     if isinstance(bootstrap, bool) or not isinstance(bootstrap, int) or bootstrap < 0:
         raise InvalidArgumentError("bootstrap", f"must be an integer >= 0, got {bootstrap!r}")
     clf = GraspClassifier.load(
@@ -48,6 +52,13 @@ def evaluate(
     )
     data = load_split(data_dir, split, clf.representation, objects, views)
     scores = clf.score(data.images, mirror_average=mirror_average)
+    for member in ensemble or ():
+        other = GraspClassifier.load(
+            member, clf.representation, precision, backend=backend, device=device
+        )
+        scores = scores + other.score(data.images, mirror_average=mirror_average)
+    if ensemble:
+        scores = scores / (1 + len(ensemble))
     result = summary(scores, data.labels)
     base_scores = None
     paired = baseline_backend is not None or baseline_precision is not None
@@ -100,6 +111,7 @@ def evaluate(
         per_category[cat] = {k: s[k] for k in ("examples", "accuracy", "rahp_99", "rahp_95", "ap")}
     return {
         "weights": str(weights) if weights else f"default ({clf.representation} channels)",
+        "ensemble": [str(w) for w in ensemble] if ensemble else None,
         "data": str(data_dir),
         "split": split,
         "views": None if views is None else view_range_text(views),

@@ -61,6 +61,10 @@ class SolverParams:
     precision: str = "auto"
     # "cpu" | "cuda" | "auto" (cuda where torch sees a GPU). Batches move in one transfer.
     device: str = "cpu"
+    # Hard negatives: the negatives a given net scores highest (this share of the negatives)
+    # appear this many more times in every epoch's order (0: the plain order).
+    hard_negative_copies: int = 0
+    hard_negative_share: float = 0.1
 
 
 @dataclass
@@ -101,11 +105,13 @@ def train(
     init_weights: str | Path | None = None,
     progress: bool = True,
     record: dict | None = None,
+    hard_scores: np.ndarray | None = None,
 ) -> dict:
     """Train (or resume) and write the weights file ``out``. Returns its metadata, which the
     sidecar ``out.json`` holds too with ``record`` (e.g. the data folder), the machine and the
     weights' sha256: the run's manifest. A checkpoint resumes only under the settings it was
-    started with (``RESUMABLE_SOLVER`` may change)."""
+    started with (``RESUMABLE_SOLVER`` may change). ``hard_scores``: another net's scores of
+    ``data``, which pick the hard negatives when ``solver.hard_negative_copies`` is set."""
     solver = solver or SolverParams()
     device = resolve_device(solver.device)
     # bfloat16 autocast only where it is native: oneDNN's on a CPU; on a GPU float32 is fast
@@ -134,7 +140,8 @@ def train(
     )
     state = TrainState()
     rng = np.random.default_rng(solver.seed)
-    order, pos = rng.permutation(len(data.labels)), 0
+    pool = hard_negative_pool(data.labels, hard_scores, solver)
+    order, pos = rng.permutation(pool), 0
     # Its own stream, so that switching mirroring on leaves the batch order as it was.
     mirror_rng = np.random.default_rng([solver.seed, 1])
     if ckpt_path.exists():
@@ -163,7 +170,7 @@ def train(
     net.train()
     while state.iteration < solver.iterations:
         if pos + solver.batch_size > len(order):
-            order, pos = rng.permutation(len(data.labels)), 0
+            order, pos = rng.permutation(pool), 0
         idx = np.sort(order[pos : pos + solver.batch_size])
         pos += solver.batch_size
         x = torch.from_numpy(data.images[idx])
@@ -244,6 +251,28 @@ def train(
     }
     write_atomic(out.with_name(out.name + ".json"), json.dumps(sidecar, indent=1))
     return meta
+
+
+def hard_negative_pool(
+    labels: np.ndarray, hard_scores: np.ndarray | None, solver: SolverParams
+) -> int | np.ndarray:
+    """What an epoch's order permutes: every example once (as an int: numpy's permutation of
+    n), plus the hard negatives ``hard_negative_copies`` more times."""
+    n = len(labels)
+    if not solver.hard_negative_copies:
+        return n
+    if hard_scores is None or len(hard_scores) != n:
+        raise InvalidArgumentError(
+            "hard_negatives_from", "hard negatives need a net's scores of every training example"
+        )
+    if not 0.0 < solver.hard_negative_share <= 1.0:
+        raise InvalidArgumentError(
+            "hard_negative_share", f"must be in (0, 1], got {solver.hard_negative_share}"
+        )
+    negatives = np.flatnonzero(labels == 0)
+    top = max(1, round(solver.hard_negative_share * len(negatives)))
+    hard = negatives[np.argsort(-hard_scores[negatives], kind="stable")[:top]]
+    return np.concatenate([np.arange(n), np.repeat(np.sort(hard), solver.hard_negative_copies)])
 
 
 # Solver settings a resumed run may change: how long it runs, how often it reports, where.
