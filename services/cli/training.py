@@ -122,6 +122,10 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         help="which shipped model without --weights",
     )
     ev.add_argument("--split", choices=("test", "train", "all"), default="test")
+    ev.add_argument(
+        "--objects", help="only these objects: a set (test, validation, ...) or names, commas"
+    )
+    ev.add_argument("--exclude-objects", help="leave these objects out (names, commas)")
     ev.add_argument("--views", type=_view_range, help=VIEWS_HELP)
     ev.add_argument(
         "--precision",
@@ -307,11 +311,25 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from services.detection.training.evaluate import evaluate
 
     split = None if args.split == "all" else args.split
+    objects = None
+    if args.objects or args.exclude_objects:
+        from services.common.objects import resolve_object_set
+
+        names = {o.name for o in resolve_object_set(args.objects)} if args.objects else None
+        if args.exclude_objects:
+            drop = {n.strip() for n in args.exclude_objects.split(",")}
+            if names is None:
+                from services.detection.training.dataset import dataset_objects
+
+                names = dataset_objects(args.data)
+            names -= drop
+        objects = names
     result = evaluate(
         args.weights,
         args.data,
         split,
         args.channels,
+        objects=objects,
         precision=args.precision,
         mirror_average=args.mirror_average,
         baseline_weights=args.baseline,

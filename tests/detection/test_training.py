@@ -422,6 +422,12 @@ def test_precision_aimed_options_negatives_hard_negatives_and_ensembles(tiny_dat
     scores = np.linspace(0, 1, len(train_data.labels))
     meta = train(train_data, tmp_path / "h.pt", "15", hard, None, False, hard_scores=scores)
     assert meta["iterations"] == 3 and meta["solver"]["hard_negative_copies"] == 2
+    from graspd.cli import main
+
+    assert main(["evaluate", "--weights", str(weights), "--data", str(out), "--split", "all",
+                 "--exclude-objects", "065-e_cups", "--bootstrap", "0", "--json",
+                 str(tmp_path / "e.json")]) == 0  # fmt: skip
+    assert json.loads((tmp_path / "e.json").read_text())["objects"] == 1  # proc_box_000 alone
     one = evaluate(weights, out, "test", bootstrap=0)
     two = evaluate(weights, out, "test", bootstrap=0, ensemble=[weights])
     assert two["ensemble"] == [str(weights)] and one["ensemble"] is None

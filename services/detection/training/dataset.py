@@ -359,6 +359,15 @@ def summarize(results: list[dict]) -> dict:
     }
 
 
+def dataset_objects(data_dir: str | Path) -> set[str]:
+    """The names of the objects a dataset folder's shards hold (read from their summaries)."""
+    names = set()
+    for path in Path(data_dir).glob("*.h5"):
+        with h5py.File(path, "r") as f:
+            names.add(json.loads(f.attrs["summary"])["object"])
+    return names
+
+
 @dataclass
 class LoadedData:
     images: np.ndarray  # (N, C, 60, 60) uint8
