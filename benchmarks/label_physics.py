@@ -42,7 +42,7 @@ from services.detection.training.antipodal import (
     label_candidates,
 )
 from services.detection.training.dataset import skip_reason
-from services.robot.object_models import VHACD_PARAMS, read_hulls_obj
+from services.robot.object_models import read_hulls_obj, vhacd_parts, write_hulls_obj
 from services.robot.settings import ControlSettings, PhysicsSettings
 from services.robot.world import configure_physics
 
@@ -50,22 +50,11 @@ LABELS = {"pairwise": AntipodalParams(), "reference": ReferenceParams()}
 CLOSE_S, LIFT_S, HOLD_S, LIFT_M = 0.6, 1.0, 0.5, 0.10
 
 
-def vhacd_parts(mesh, cache: Path, name: str) -> list[np.ndarray]:
+def cached_parts(mesh, cache: Path, name: str) -> list[np.ndarray]:
+    """The object's V-HACD parts (as the robot decomposes its objects), kept in ``cache``."""
     path = cache / f"{name}.obj"
     if not path.is_file():
-        client = pb.connect(pb.DIRECT)
-        try:
-            src = cache / f"{name}.src.obj"
-            mesh.export(src)
-            pb.vhacd(
-                str(src),
-                str(path),
-                str(cache / "vhacd.log"),
-                physicsClientId=client,
-                **VHACD_PARAMS,
-            )
-        finally:
-            pb.disconnect(client)
+        write_atomic(path, write_hulls_obj(vhacd_parts(mesh), name))
     return read_hulls_obj(path.read_text())
 
 
@@ -212,7 +201,7 @@ def measure(objects, views: int, per_class: int, samples: int, seed: int, cache:
         try:
             configure_physics(client, physics)
             body = _object_body(
-                client, vhacd_parts(mesh, cache, obj.name), obj.mass_kg or 0.2, physics
+                client, cached_parts(mesh, cache, obj.name), obj.mass_kg or 0.2, physics
             )
             floating = FloatingHand(client, hand, physics)
             digest = hashlib.sha256(obj.name.encode()).digest()

@@ -127,7 +127,7 @@ def convex_hulls(info: ObjectInfo, vertices: np.ndarray, faces: np.ndarray) -> l
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     if info.name not in DECOMPOSED:
         return [farthest_point_subset(mesh.convex_hull.vertices, MAX_HULL_VERTICES)]
-    return [farthest_point_subset(h, MAX_HULL_VERTICES) for h in _vhacd(mesh)]
+    return [farthest_point_subset(h, MAX_HULL_VERTICES) for h in vhacd_parts(mesh)]
 
 
 @contextlib.contextmanager
@@ -143,7 +143,8 @@ def _quiet_stdout():
         os.close(fd)
 
 
-def _vhacd(mesh) -> list[np.ndarray]:
+def vhacd_parts(mesh) -> list[np.ndarray]:
+    """The mesh's convex parts by V-HACD (VHACD_PARAMS), its progress lines kept off stdout."""
     import pybullet as pb
 
     client = pb.connect(pb.DIRECT)
