@@ -12,6 +12,7 @@ Errors from either transport raise GraspdError with the same code, message and f
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
@@ -23,12 +24,21 @@ from graspd.v1 import (
     detection_pb2,
     geometry_pb2,
     hand_pb2,
+    image_pb2,
     planning_pb2,
     point_cloud_pb2,
     robot_pb2,
 )
 
-__all__ = ["DetectionClient", "GraspdError", "PlannerClient", "RobotClient", "build_detect_request"]
+__all__ = [
+    "DepthCamera",
+    "DetectionClient",
+    "GraspdError",
+    "PlannerClient",
+    "RobotClient",
+    "build_depth_image",
+    "build_detect_request",
+]
 
 REPRESENTATIONS = {
     "15": detection_pb2.IMAGE_REPRESENTATION_CHANNELS_15,
@@ -42,8 +52,54 @@ def _box(lower: Sequence[float], upper: Sequence[float]) -> geometry_pb2.Box:
     return geometry_pb2.Box(min_corner_m=wire.vector3(lower), max_corner_m=wire.vector3(upper))
 
 
+@dataclass(frozen=True)
+class DepthCamera:
+    """One camera's depth image for a request.
+
+    ``depth``: (H, W) uint16 in units of ``depth_scale`` (default 0.001 m: millimetres) or float
+    in metres, or a PNG file's bytes. ``intrinsics``: (fx, fy, cx, cy) in pixels, or a 3 x 3
+    camera matrix K (no lens distortion). ``camera_pose``: the 4 x 4 T_frame_camera (default
+    identity). ``color``: an (H, W, 3) uint8 image or PNG bytes, kept for viewing."""
+
+    depth: np.ndarray | bytes
+    intrinsics: Sequence[float] | np.ndarray
+    depth_scale: float | None = None
+    camera_pose: np.ndarray | None = None
+    color: np.ndarray | bytes | None = None
+
+
+def _intrinsics(k: Sequence[float] | np.ndarray, field: str) -> image_pb2.CameraIntrinsics:
+    a = np.asarray(k, dtype=np.float64)
+    if a.shape == (3, 3):
+        a = np.array([a[0, 0], a[1, 1], a[0, 2], a[1, 2]])
+    elif a.shape == (9,):  # ROS CameraInfo's row-major K
+        a = a[[0, 4, 2, 5]]
+    if a.shape != (4,):
+        from graspd.schema.errors import InvalidArgumentError
+
+        raise InvalidArgumentError(
+            field, f"must be fx, fy, cx, cy or a 3 x 3 matrix, got {a.shape}"
+        )
+    return image_pb2.CameraIntrinsics(fx=a[0], fy=a[1], cx=a[2], cy=a[3])
+
+
+def build_depth_image(camera: DepthCamera, field: str = "depth_images[0]") -> image_pb2.DepthImage:
+    """The DepthImage message of one camera (checked by the server, which names the field)."""
+    msg = image_pb2.DepthImage(
+        depth=wire.encode_image(camera.depth, f"{field}.depth"),
+        intrinsics=_intrinsics(camera.intrinsics, f"{field}.intrinsics"),
+    )
+    if camera.depth_scale is not None:
+        msg.depth_scale = float(camera.depth_scale)
+    if camera.camera_pose is not None:
+        msg.camera_pose.CopyFrom(wire.pose_from_matrix(camera.camera_pose, f"{field}.camera_pose"))
+    if camera.color is not None:
+        msg.color.CopyFrom(wire.encode_image(camera.color, f"{field}.color"))
+    return msg
+
+
 def build_detect_request(
-    points: np.ndarray,
+    points: np.ndarray | None,
     viewpoints: np.ndarray | Sequence[Sequence[float]] | None = None,
     camera_index: np.ndarray | None = None,
     normals: np.ndarray | None = None,
@@ -67,19 +123,30 @@ def build_detect_request(
     region_indices: Sequence[int] | None = None,
     sample_points: np.ndarray | None = None,
     region_box: tuple[Sequence[float], Sequence[float]] | None = None,
+    mask: np.ndarray | bytes | None = None,
+    mask_camera: int | None = None,
+    tabletop: bool | None = None,
     hand: dict[str, float] | None = None,
+    depth_images: Sequence[DepthCamera] = (),
 ) -> detection_pb2.DetectGraspsRequest:
     """The DetectGraspsRequest for numpy inputs (unset options take the server's defaults).
 
+    ``points``: (N, 3), or (H, W, 3) for an organized cloud, or None when ``depth_images``
+    bring all the points. ``mask``: an (H, W) array (nonzero: the target) or PNG bytes, laid
+    over depth_images[mask_camera], or over the organized cloud when mask_camera is None.
     ``hand`` keys are HandGeometry's field names (finger_width_m, outer_diameter_m, ...)."""
-    cloud = wire.encode_point_cloud(points, normals, camera_index, frame_id)
-    vps = [] if viewpoints is None else np.asarray(viewpoints, dtype=np.float64).reshape(-1, 3)
-    req = detection_pb2.DetectGraspsRequest(
-        cloud=point_cloud_pb2.SensedCloud(
-            cloud=cloud,
-            viewpoints=[point_cloud_pb2.Viewpoint(position=wire.vector3(v)) for v in vps],
+    req = detection_pb2.DetectGraspsRequest(frame_id=frame_id)
+    if points is not None:
+        cloud = wire.encode_point_cloud(points, normals, camera_index, frame_id)
+        vps = [] if viewpoints is None else np.asarray(viewpoints, dtype=np.float64).reshape(-1, 3)
+        req.cloud.CopyFrom(
+            point_cloud_pb2.SensedCloud(
+                cloud=cloud,
+                viewpoints=[point_cloud_pb2.Viewpoint(position=wire.vector3(v)) for v in vps],
+            )
         )
-    )
+    for i, cam in enumerate(depth_images):
+        req.depth_images.append(build_depth_image(cam, f"depth_images[{i}]"))
     p = req.params
     for name, value in (
         ("num_samples", num_samples),
@@ -94,6 +161,7 @@ def build_detect_request(
         ("max_aperture_m", max_aperture_m),
         ("sample_above_plane_m", sample_above_plane_m),
         ("mirror_average", mirror_average),
+        ("tabletop", tabletop),
     ):
         if value is not None:
             setattr(p, name, value)
@@ -110,6 +178,10 @@ def build_detect_request(
         )
     elif region_box is not None:
         req.region.box.CopyFrom(_box(*region_box))
+    elif mask is not None:
+        req.region.mask.mask.CopyFrom(wire.encode_image(mask, "region.mask.mask"))
+        if mask_camera is not None:
+            req.region.mask.depth_image_index = int(mask_camera)
     if hand:
         req.hand.CopyFrom(hand_pb2.HandGeometry(**hand))
     return req
@@ -138,6 +210,32 @@ class DetectionClient(ServiceClient):
         """Grasps in ``points`` (N x 3, the cloud's frame), best first; options as in
         build_detect_request."""
         req = build_detect_request(points, viewpoints, camera_index, normals, **options)
+        return GraspSet.from_response(self.detect_request(req, timeout_s=timeout_s))
+
+    def detect_depth(
+        self,
+        depth: np.ndarray | bytes | Sequence[DepthCamera],
+        intrinsics: Sequence[float] | np.ndarray | None = None,
+        *,
+        depth_scale: float | None = None,
+        camera_pose: np.ndarray | None = None,
+        color: np.ndarray | bytes | None = None,
+        timeout_s: float | None = None,
+        **options,
+    ) -> GraspSet:
+        """Grasps in one depth image (``depth`` + ``intrinsics``), or in several cameras' at
+        once (``depth`` a list of DepthCamera, each with its own pose), in the frame the camera
+        poses are given in (the camera's own without a pose); options as in
+        build_detect_request (``mask``, ``mask_camera``, ``tabletop``, ...)."""
+        if isinstance(depth, (list, tuple)):
+            if intrinsics is not None or depth_scale is not None or camera_pose is not None:
+                raise TypeError("give intrinsics, depth_scale and camera_pose per DepthCamera")
+            cameras = list(depth)
+        else:
+            if intrinsics is None:
+                raise TypeError("detect_depth needs intrinsics (fx, fy, cx, cy) or K")
+            cameras = [DepthCamera(depth, intrinsics, depth_scale, camera_pose, color)]
+        req = build_detect_request(None, depth_images=cameras, **options)
         return GraspSet.from_response(self.detect_request(req, timeout_s=timeout_s))
 
     def detect_request(

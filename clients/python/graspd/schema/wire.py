@@ -12,7 +12,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from graspd.schema.errors import InvalidArgumentError
-from graspd.v1 import geometry_pb2, grasp_pb2, point_cloud_pb2
+from graspd.v1 import geometry_pb2, grasp_pb2, image_pb2, point_cloud_pb2
 
 DataType = point_cloud_pb2.PointField.DataType
 _NUMPY_OF = {
@@ -83,10 +83,27 @@ def encode_point_cloud(
     frame_id: str = "",
     dtype: str = "float32",
 ) -> point_cloud_pb2.PointCloud:
-    """Pack (N, 3) points (+ optional (N, 3) normals and (N,) camera indices)."""
+    """Pack (N, 3) points (+ optional (N, 3) normals and (N,) camera indices). An (H, W, 3)
+    array is an organized cloud: it keeps its width and height (NaN rows where the sensor saw
+    nothing), so that a mask of that size applies to it."""
     pts = np.asarray(points, dtype=np.float64)
+    height = width = 0
+    if pts.ndim == 3 and pts.shape[2] == 3:
+        height, width = pts.shape[:2]
+        pts = pts.reshape(-1, 3)
+        for name, arr in (("normals", normals), ("camera_index", camera_index)):
+            if arr is not None:
+                shape = np.shape(arr)
+                if shape[:2] == (height, width):
+                    arr = np.reshape(arr, (height * width, *shape[2:]))
+                if name == "normals":
+                    normals = arr
+                else:
+                    camera_index = arr
     if pts.ndim != 2 or pts.shape[1] != 3:
-        raise InvalidArgumentError("points", f"must have shape (N, 3), got {pts.shape}")
+        raise InvalidArgumentError(
+            "points", f"must have shape (N, 3) or (H, W, 3), got {pts.shape}"
+        )
     n = len(pts)
     ftype = np.dtype("<f4") if dtype == "float32" else np.dtype("<f8")
     names: list[str] = list(XYZ)
@@ -125,13 +142,16 @@ def encode_point_cloud(
             for name in names
         ],
         data=packed.tobytes(),
+        width=width,
+        height=height,
     )
 
 
 def decode_point_cloud(
     msg: point_cloud_pb2.PointCloud, field: str = "cloud", max_points: int | None = None
 ) -> dict[str, np.ndarray]:
-    """Columns by name (float64 for x/y/z/normals, int64 for camera_index).
+    """Columns by name (float64 for x/y/z/normals, int64 for camera_index; "image_size": the
+    (height, width) of an organized cloud).
 
     Checks what a reader must check before trusting the bytes and names the field at fault:
     the length against point_count and stride, every field inside the stride, x/y/z present.
@@ -176,6 +196,12 @@ def decode_point_cloud(
         )
     if count == 0:
         raise InvalidArgumentError(f"{field}.data", "holds no points")
+    if (msg.width or msg.height) and msg.width * msg.height != count:
+        raise InvalidArgumentError(
+            f"{field}.width",
+            f"width x height is {msg.width} x {msg.height} = {msg.width * msg.height}, but "
+            f"the cloud holds {count} points (both 0 for an unorganized cloud)",
+        )
     if max_points is not None and count > max_points:
         raise ResourceExhaustedError(
             f"{field}.point_count", f"{count} points exceed this server's limit of {max_points}"
@@ -202,4 +228,75 @@ def decode_point_cloud(
                 f"{field}.fields[{i}].data_type", "'camera_index' must be an integer type"
             )
         out["camera_index"] = col.astype(np.int64)
+    if msg.width:
+        out["image_size"] = np.array([msg.height, msg.width], dtype=np.int64)
     return out
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_IMAGE_ENCODING_OF = {
+    np.dtype("u1"): image_pb2.Image.ENCODING_UINT8,
+    np.dtype("<u2"): image_pb2.Image.ENCODING_UINT16,
+    np.dtype("<f4"): image_pb2.Image.ENCODING_FLOAT32,
+}
+RAW_IMAGE_DTYPES = {v: k for k, v in _IMAGE_ENCODING_OF.items()}
+
+
+def encode_image(image: np.ndarray | bytes, field: str = "image") -> image_pb2.Image:
+    """An Image message for an (H, W) uint8 / uint16 / float array (float goes as float32), an
+    (H, W, 3) uint8 colour image, a boolean mask (as uint8) or the bytes of a PNG file."""
+    if isinstance(image, (bytes, bytearray, memoryview)):
+        data = bytes(image)
+        if not data.startswith(PNG_SIGNATURE):
+            raise InvalidArgumentError(field, "bytes given are not a PNG file")
+        return image_pb2.Image(encoding=image_pb2.Image.ENCODING_PNG, data=data)
+    a = np.asarray(image)
+    if a.dtype == bool:
+        a = a.astype(np.uint8)
+    if a.ndim == 3 and a.shape[2] == 3 and a.dtype == np.uint8:
+        h, w = a.shape[:2]
+        return image_pb2.Image(
+            width=w, height=h, encoding=image_pb2.Image.ENCODING_RGB8, data=a.tobytes()
+        )
+    if a.ndim != 2:
+        raise InvalidArgumentError(field, f"must be an (H, W) image, got shape {a.shape}")
+    if a.dtype.kind == "f":
+        a = a.astype("<f4")
+    elif a.dtype.kind in "ui" and a.dtype.itemsize <= 2:
+        if a.size and (a.min() < 0):
+            raise InvalidArgumentError(field, "holds negative values")
+        a = a.astype("u1" if a.dtype.itemsize == 1 else "<u2")
+    else:
+        raise InvalidArgumentError(field, f"must hold uint8, uint16 or float values, got {a.dtype}")
+    h, w = a.shape
+    return image_pb2.Image(
+        width=w,
+        height=h,
+        encoding=_IMAGE_ENCODING_OF[a.dtype],
+        data=np.ascontiguousarray(a).tobytes(),
+    )
+
+
+def pose_from_matrix(matrix: object, field: str = "camera_pose") -> geometry_pb2.Pose:
+    """A Pose for a 4 x 4 rigid transform; refused, naming ``field``, when it is not one (a
+    rotation block that is not orthonormal with determinant +1 within 1e-4, or a last row
+    other than 0 0 0 1)."""
+    t = np.asarray(matrix, dtype=np.float64)
+    if t.shape != (4, 4):
+        raise InvalidArgumentError(field, f"must be a 4 x 4 matrix, got shape {t.shape}")
+    if not np.isfinite(t).all():
+        raise InvalidArgumentError(field, "holds NaN or infinite values")
+    r = t[:3, :3]
+    if (
+        not np.allclose(t[3], [0, 0, 0, 1], atol=1e-9)
+        or not np.allclose(r.T @ r, np.eye(3), atol=1e-4)
+        or np.linalg.det(r) < 0
+    ):
+        raise InvalidArgumentError(
+            field,
+            "is not a rigid transform (the rotation block must be orthonormal with "
+            "determinant +1 and the last row 0 0 0 1)",
+        )
+    from graspd.schema.transforms import quaternions_from_rotations
+
+    return pose(t[:3, 3], quaternions_from_rotations(r)[0])

@@ -25,10 +25,11 @@ _sym_db = _symbol_database.Default()
 from graspd.v1 import geometry_pb2 as graspd_dot_v1_dot_geometry__pb2
 from graspd.v1 import grasp_pb2 as graspd_dot_v1_dot_grasp__pb2
 from graspd.v1 import hand_pb2 as graspd_dot_v1_dot_hand__pb2
+from graspd.v1 import image_pb2 as graspd_dot_v1_dot_image__pb2
 from graspd.v1 import point_cloud_pb2 as graspd_dot_v1_dot_point__cloud__pb2
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x19graspd/v1/detection.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\x1a\x15graspd/v1/grasp.proto\x1a\x14graspd/v1/hand.proto\x1a\x1bgraspd/v1/point_cloud.proto\"\x9a\x01\n\x0bGraspRegion\x12\x30\n\rpoint_indices\x18\x01 \x01(\x0b\x32\x17.graspd.v1.PointIndicesH\x00\x12\x30\n\rsample_points\x18\x02 \x01(\x0b\x32\x17.graspd.v1.SamplePointsH\x00\x12\x1d\n\x03\x62ox\x18\x03 \x01(\x0b\x32\x0e.graspd.v1.BoxH\x00\x42\x08\n\x06region\"\x1f\n\x0cPointIndices\x12\x0f\n\x07indices\x18\x01 \x03(\r\"2\n\x0cSamplePoints\x12\"\n\x06points\x18\x01 \x03(\x0b\x32\x12.graspd.v1.Vector3\"\xb4\x05\n\x0f\x44\x65tectionParams\x12\x18\n\x0bnum_samples\x18\x01 \x01(\rH\x00\x88\x01\x01\x12\x1d\n\x10num_orientations\x18\x02 \x01(\rH\x01\x88\x01\x01\x12\x36\n\x0erepresentation\x18\x03 \x01(\x0e\x32\x1e.graspd.v1.ImageRepresentation\x12\x16\n\tmin_score\x18\x04 \x01(\x01H\x02\x88\x01\x01\x12\x17\n\nmax_grasps\x18\x05 \x01(\rH\x03\x88\x01\x01\x12\x16\n\x0e\x63luster_grasps\x18\x06 \x01(\x08\x12 \n\x13\x63luster_min_inliers\x18\x07 \x01(\rH\x04\x88\x01\x01\x12\x11\n\x04seed\x18\x08 \x01(\x04H\x05\x88\x01\x01\x12!\n\tworkspace\x18\t \x01(\x0b\x32\x0e.graspd.v1.Box\x12\x19\n\x0cvoxel_size_m\x18\n \x01(\x01H\x06\x88\x01\x01\x12\x1e\n\x11\x63heck_behind_hand\x18\x0b \x01(\x08H\x07\x88\x01\x01\x12\x1b\n\x0emin_aperture_m\x18\x0c \x01(\x01H\x08\x88\x01\x01\x12\x1b\n\x0emax_aperture_m\x18\r \x01(\x01H\t\x88\x01\x01\x12!\n\x14sample_above_plane_m\x18\x0e \x01(\x01H\n\x88\x01\x01\x12\x1b\n\x0emirror_average\x18\x0f \x01(\x08H\x0b\x88\x01\x01\x42\x0e\n\x0c_num_samplesB\x13\n\x11_num_orientationsB\x0c\n\n_min_scoreB\r\n\x0b_max_graspsB\x16\n\x14_cluster_min_inliersB\x07\n\x05_seedB\x0f\n\r_voxel_size_mB\x14\n\x12_check_behind_handB\x11\n\x0f_min_aperture_mB\x11\n\x0f_max_aperture_mB\x17\n\x15_sample_above_plane_mB\x11\n\x0f_mirror_average\"\xb7\x01\n\x13\x44\x65tectGraspsRequest\x12%\n\x05\x63loud\x18\x01 \x01(\x0b\x32\x16.graspd.v1.SensedCloud\x12&\n\x06region\x18\x02 \x01(\x0b\x32\x16.graspd.v1.GraspRegion\x12%\n\x04hand\x18\x03 \x01(\x0b\x32\x17.graspd.v1.HandGeometry\x12*\n\x06params\x18\x04 \x01(\x0b\x32\x1a.graspd.v1.DetectionParams\"\xdd\x01\n\x0e\x44\x65tectionStats\x12\x13\n\x0bpoints_used\x18\x01 \x01(\r\x12\x17\n\x0f\x63\x61ndidate_count\x18\x02 \x01(\r\x12\x42\n\rstage_seconds\x18\x03 \x03(\x0b\x32+.graspd.v1.DetectionStats.StageSecondsEntry\x12\x15\n\rtotal_seconds\x18\x04 \x01(\x01\x12\r\n\x05model\x18\x05 \x01(\t\x1a\x33\n\x11StageSecondsEntry\x12\x0b\n\x03key\x18\x01 \x01(\t\x12\r\n\x05value\x18\x02 \x01(\x01:\x02\x38\x01\"t\n\x14\x44\x65tectGraspsResponse\x12 \n\x06grasps\x18\x01 \x03(\x0b\x32\x10.graspd.v1.Grasp\x12\x10\n\x08\x66rame_id\x18\x02 \x01(\t\x12(\n\x05stats\x18\x03 \x01(\x0b\x32\x19.graspd.v1.DetectionStats\"L\n\x18\x42\x61tchDetectGraspsRequest\x12\x30\n\x08requests\x18\x01 \x03(\x0b\x32\x1e.graspd.v1.DetectGraspsRequest\"O\n\x19\x42\x61tchDetectGraspsResponse\x12\x32\n\tresponses\x18\x01 \x03(\x0b\x32\x1f.graspd.v1.DetectGraspsResponse*\xce\x01\n\x13ImageRepresentation\x12$\n IMAGE_REPRESENTATION_UNSPECIFIED\x10\x00\x12$\n IMAGE_REPRESENTATION_CHANNELS_15\x10\x01\x12$\n IMAGE_REPRESENTATION_CHANNELS_12\x10\x02\x12#\n\x1fIMAGE_REPRESENTATION_CHANNELS_3\x10\x03\x12 \n\x1cIMAGE_REPRESENTATION_KAPPLER\x10\x04\x32\xc3\x01\n\x10\x44\x65tectionService\x12O\n\x0c\x44\x65tectGrasps\x12\x1e.graspd.v1.DetectGraspsRequest\x1a\x1f.graspd.v1.DetectGraspsResponse\x12^\n\x11\x42\x61tchDetectGrasps\x12#.graspd.v1.BatchDetectGraspsRequest\x1a$.graspd.v1.BatchDetectGraspsResponseb\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x19graspd/v1/detection.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\x1a\x15graspd/v1/grasp.proto\x1a\x14graspd/v1/hand.proto\x1a\x15graspd/v1/image.proto\x1a\x1bgraspd/v1/point_cloud.proto\"\xc0\x01\n\x0bGraspRegion\x12\x30\n\rpoint_indices\x18\x01 \x01(\x0b\x32\x17.graspd.v1.PointIndicesH\x00\x12\x30\n\rsample_points\x18\x02 \x01(\x0b\x32\x17.graspd.v1.SamplePointsH\x00\x12\x1d\n\x03\x62ox\x18\x03 \x01(\x0b\x32\x0e.graspd.v1.BoxH\x00\x12$\n\x04mask\x18\x04 \x01(\x0b\x32\x14.graspd.v1.ImageMaskH\x00\x42\x08\n\x06region\"a\n\tImageMask\x12\x1e\n\x04mask\x18\x01 \x01(\x0b\x32\x10.graspd.v1.Image\x12\x1e\n\x11\x64\x65pth_image_index\x18\x02 \x01(\rH\x00\x88\x01\x01\x42\x14\n\x12_depth_image_index\"\x1f\n\x0cPointIndices\x12\x0f\n\x07indices\x18\x01 \x03(\r\"2\n\x0cSamplePoints\x12\"\n\x06points\x18\x01 \x03(\x0b\x32\x12.graspd.v1.Vector3\"\xd8\x05\n\x0f\x44\x65tectionParams\x12\x18\n\x0bnum_samples\x18\x01 \x01(\rH\x00\x88\x01\x01\x12\x1d\n\x10num_orientations\x18\x02 \x01(\rH\x01\x88\x01\x01\x12\x36\n\x0erepresentation\x18\x03 \x01(\x0e\x32\x1e.graspd.v1.ImageRepresentation\x12\x16\n\tmin_score\x18\x04 \x01(\x01H\x02\x88\x01\x01\x12\x17\n\nmax_grasps\x18\x05 \x01(\rH\x03\x88\x01\x01\x12\x16\n\x0e\x63luster_grasps\x18\x06 \x01(\x08\x12 \n\x13\x63luster_min_inliers\x18\x07 \x01(\rH\x04\x88\x01\x01\x12\x11\n\x04seed\x18\x08 \x01(\x04H\x05\x88\x01\x01\x12!\n\tworkspace\x18\t \x01(\x0b\x32\x0e.graspd.v1.Box\x12\x19\n\x0cvoxel_size_m\x18\n \x01(\x01H\x06\x88\x01\x01\x12\x1e\n\x11\x63heck_behind_hand\x18\x0b \x01(\x08H\x07\x88\x01\x01\x12\x1b\n\x0emin_aperture_m\x18\x0c \x01(\x01H\x08\x88\x01\x01\x12\x1b\n\x0emax_aperture_m\x18\r \x01(\x01H\t\x88\x01\x01\x12!\n\x14sample_above_plane_m\x18\x0e \x01(\x01H\n\x88\x01\x01\x12\x1b\n\x0emirror_average\x18\x0f \x01(\x08H\x0b\x88\x01\x01\x12\x15\n\x08tabletop\x18\x10 \x01(\x08H\x0c\x88\x01\x01\x42\x0e\n\x0c_num_samplesB\x13\n\x11_num_orientationsB\x0c\n\n_min_scoreB\r\n\x0b_max_graspsB\x16\n\x14_cluster_min_inliersB\x07\n\x05_seedB\x0f\n\r_voxel_size_mB\x14\n\x12_check_behind_handB\x11\n\x0f_min_aperture_mB\x11\n\x0f_max_aperture_mB\x17\n\x15_sample_above_plane_mB\x11\n\x0f_mirror_averageB\x0b\n\t_tabletop\"\xf6\x01\n\x13\x44\x65tectGraspsRequest\x12%\n\x05\x63loud\x18\x01 \x01(\x0b\x32\x16.graspd.v1.SensedCloud\x12&\n\x06region\x18\x02 \x01(\x0b\x32\x16.graspd.v1.GraspRegion\x12%\n\x04hand\x18\x03 \x01(\x0b\x32\x17.graspd.v1.HandGeometry\x12*\n\x06params\x18\x04 \x01(\x0b\x32\x1a.graspd.v1.DetectionParams\x12+\n\x0c\x64\x65pth_images\x18\x05 \x03(\x0b\x32\x15.graspd.v1.DepthImage\x12\x10\n\x08\x66rame_id\x18\x06 \x01(\t\"\xf4\x01\n\x0e\x44\x65tectionStats\x12\x13\n\x0bpoints_used\x18\x01 \x01(\r\x12\x17\n\x0f\x63\x61ndidate_count\x18\x02 \x01(\r\x12\x42\n\rstage_seconds\x18\x03 \x03(\x0b\x32+.graspd.v1.DetectionStats.StageSecondsEntry\x12\x15\n\rtotal_seconds\x18\x04 \x01(\x01\x12\r\n\x05model\x18\x05 \x01(\t\x12\x15\n\rregion_points\x18\x06 \x01(\r\x1a\x33\n\x11StageSecondsEntry\x12\x0b\n\x03key\x18\x01 \x01(\t\x12\r\n\x05value\x18\x02 \x01(\x01:\x02\x38\x01\"]\n\x0cSupportPlane\x12\"\n\x06normal\x18\x01 \x01(\x0b\x32\x12.graspd.v1.Vector3\x12\x10\n\x08offset_m\x18\x02 \x01(\x01\x12\x17\n\x0finlier_fraction\x18\x03 \x01(\x01\"j\n\rObjectCluster\x12\x13\n\x0bpoint_count\x18\x01 \x01(\r\x12$\n\x08\x63\x65ntroid\x18\x02 \x01(\x0b\x32\x12.graspd.v1.Vector3\x12\x1e\n\x06\x62ounds\x18\x03 \x01(\x0b\x32\x0e.graspd.v1.Box\"c\n\rTabletopScene\x12&\n\x05plane\x18\x01 \x01(\x0b\x32\x17.graspd.v1.SupportPlane\x12*\n\x08\x63lusters\x18\x02 \x03(\x0b\x32\x18.graspd.v1.ObjectCluster\"\xa0\x01\n\x14\x44\x65tectGraspsResponse\x12 \n\x06grasps\x18\x01 \x03(\x0b\x32\x10.graspd.v1.Grasp\x12\x10\n\x08\x66rame_id\x18\x02 \x01(\t\x12(\n\x05stats\x18\x03 \x01(\x0b\x32\x19.graspd.v1.DetectionStats\x12*\n\x08tabletop\x18\x04 \x01(\x0b\x32\x18.graspd.v1.TabletopScene\"L\n\x18\x42\x61tchDetectGraspsRequest\x12\x30\n\x08requests\x18\x01 \x03(\x0b\x32\x1e.graspd.v1.DetectGraspsRequest\"O\n\x19\x42\x61tchDetectGraspsResponse\x12\x32\n\tresponses\x18\x01 \x03(\x0b\x32\x1f.graspd.v1.DetectGraspsResponse*\xce\x01\n\x13ImageRepresentation\x12$\n IMAGE_REPRESENTATION_UNSPECIFIED\x10\x00\x12$\n IMAGE_REPRESENTATION_CHANNELS_15\x10\x01\x12$\n IMAGE_REPRESENTATION_CHANNELS_12\x10\x02\x12#\n\x1fIMAGE_REPRESENTATION_CHANNELS_3\x10\x03\x12 \n\x1cIMAGE_REPRESENTATION_KAPPLER\x10\x04\x32\xc3\x01\n\x10\x44\x65tectionService\x12O\n\x0c\x44\x65tectGrasps\x12\x1e.graspd.v1.DetectGraspsRequest\x1a\x1f.graspd.v1.DetectGraspsResponse\x12^\n\x11\x42\x61tchDetectGrasps\x12#.graspd.v1.BatchDetectGraspsRequest\x1a$.graspd.v1.BatchDetectGraspsResponseb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
@@ -37,28 +38,36 @@ if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
   _globals['_DETECTIONSTATS_STAGESECONDSENTRY']._loaded_options = None
   _globals['_DETECTIONSTATS_STAGESECONDSENTRY']._serialized_options = b'8\001'
-  _globals['_IMAGEREPRESENTATION']._serialized_start=1765
-  _globals['_IMAGEREPRESENTATION']._serialized_end=1971
-  _globals['_GRASPREGION']._serialized_start=141
-  _globals['_GRASPREGION']._serialized_end=295
-  _globals['_POINTINDICES']._serialized_start=297
-  _globals['_POINTINDICES']._serialized_end=328
-  _globals['_SAMPLEPOINTS']._serialized_start=330
-  _globals['_SAMPLEPOINTS']._serialized_end=380
-  _globals['_DETECTIONPARAMS']._serialized_start=383
-  _globals['_DETECTIONPARAMS']._serialized_end=1075
-  _globals['_DETECTGRASPSREQUEST']._serialized_start=1078
-  _globals['_DETECTGRASPSREQUEST']._serialized_end=1261
-  _globals['_DETECTIONSTATS']._serialized_start=1264
-  _globals['_DETECTIONSTATS']._serialized_end=1485
-  _globals['_DETECTIONSTATS_STAGESECONDSENTRY']._serialized_start=1434
-  _globals['_DETECTIONSTATS_STAGESECONDSENTRY']._serialized_end=1485
-  _globals['_DETECTGRASPSRESPONSE']._serialized_start=1487
-  _globals['_DETECTGRASPSRESPONSE']._serialized_end=1603
-  _globals['_BATCHDETECTGRASPSREQUEST']._serialized_start=1605
-  _globals['_BATCHDETECTGRASPSREQUEST']._serialized_end=1681
-  _globals['_BATCHDETECTGRASPSRESPONSE']._serialized_start=1683
-  _globals['_BATCHDETECTGRASPSRESPONSE']._serialized_end=1762
-  _globals['_DETECTIONSERVICE']._serialized_start=1974
-  _globals['_DETECTIONSERVICE']._serialized_end=2169
+  _globals['_IMAGEREPRESENTATION']._serialized_start=2396
+  _globals['_IMAGEREPRESENTATION']._serialized_end=2602
+  _globals['_GRASPREGION']._serialized_start=164
+  _globals['_GRASPREGION']._serialized_end=356
+  _globals['_IMAGEMASK']._serialized_start=358
+  _globals['_IMAGEMASK']._serialized_end=455
+  _globals['_POINTINDICES']._serialized_start=457
+  _globals['_POINTINDICES']._serialized_end=488
+  _globals['_SAMPLEPOINTS']._serialized_start=490
+  _globals['_SAMPLEPOINTS']._serialized_end=540
+  _globals['_DETECTIONPARAMS']._serialized_start=543
+  _globals['_DETECTIONPARAMS']._serialized_end=1271
+  _globals['_DETECTGRASPSREQUEST']._serialized_start=1274
+  _globals['_DETECTGRASPSREQUEST']._serialized_end=1520
+  _globals['_DETECTIONSTATS']._serialized_start=1523
+  _globals['_DETECTIONSTATS']._serialized_end=1767
+  _globals['_DETECTIONSTATS_STAGESECONDSENTRY']._serialized_start=1716
+  _globals['_DETECTIONSTATS_STAGESECONDSENTRY']._serialized_end=1767
+  _globals['_SUPPORTPLANE']._serialized_start=1769
+  _globals['_SUPPORTPLANE']._serialized_end=1862
+  _globals['_OBJECTCLUSTER']._serialized_start=1864
+  _globals['_OBJECTCLUSTER']._serialized_end=1970
+  _globals['_TABLETOPSCENE']._serialized_start=1972
+  _globals['_TABLETOPSCENE']._serialized_end=2071
+  _globals['_DETECTGRASPSRESPONSE']._serialized_start=2074
+  _globals['_DETECTGRASPSRESPONSE']._serialized_end=2234
+  _globals['_BATCHDETECTGRASPSREQUEST']._serialized_start=2236
+  _globals['_BATCHDETECTGRASPSREQUEST']._serialized_end=2312
+  _globals['_BATCHDETECTGRASPSRESPONSE']._serialized_start=2314
+  _globals['_BATCHDETECTGRASPSRESPONSE']._serialized_end=2393
+  _globals['_DETECTIONSERVICE']._serialized_start=2605
+  _globals['_DETECTIONSERVICE']._serialized_end=2800
 # @@protoc_insertion_point(module_scope)

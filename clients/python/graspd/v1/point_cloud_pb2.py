@@ -25,7 +25,7 @@ _sym_db = _symbol_database.Default()
 from graspd.v1 import geometry_pb2 as graspd_dot_v1_dot_geometry__pb2
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x1bgraspd/v1/point_cloud.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\"\x8f\x02\n\nPointField\x12\x0c\n\x04name\x18\x01 \x01(\t\x12\x14\n\x0coffset_bytes\x18\x02 \x01(\r\x12\x31\n\tdata_type\x18\x03 \x01(\x0e\x32\x1e.graspd.v1.PointField.DataType\"\xa9\x01\n\x08\x44\x61taType\x12\x19\n\x15\x44\x41TA_TYPE_UNSPECIFIED\x10\x00\x12\x15\n\x11\x44\x41TA_TYPE_FLOAT32\x10\x01\x12\x15\n\x11\x44\x41TA_TYPE_FLOAT64\x10\x02\x12\x13\n\x0f\x44\x41TA_TYPE_UINT8\x10\x03\x12\x14\n\x10\x44\x41TA_TYPE_UINT16\x10\x04\x12\x14\n\x10\x44\x41TA_TYPE_UINT32\x10\x05\x12\x13\n\x0f\x44\x41TA_TYPE_INT32\x10\x06\"\x84\x01\n\nPointCloud\x12\x10\n\x08\x66rame_id\x18\x01 \x01(\t\x12\x13\n\x0bpoint_count\x18\x02 \x01(\r\x12\x1a\n\x12point_stride_bytes\x18\x03 \x01(\r\x12%\n\x06\x66ields\x18\x04 \x03(\x0b\x32\x15.graspd.v1.PointField\x12\x0c\n\x04\x64\x61ta\x18\x05 \x01(\x0c\"P\n\tViewpoint\x12$\n\x08position\x18\x01 \x01(\x0b\x32\x12.graspd.v1.Vector3\x12\x1d\n\x04pose\x18\x02 \x01(\x0b\x32\x0f.graspd.v1.Pose\"]\n\x0bSensedCloud\x12$\n\x05\x63loud\x18\x01 \x01(\x0b\x32\x15.graspd.v1.PointCloud\x12(\n\nviewpoints\x18\x02 \x03(\x0b\x32\x14.graspd.v1.Viewpointb\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x1bgraspd/v1/point_cloud.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\"\x8f\x02\n\nPointField\x12\x0c\n\x04name\x18\x01 \x01(\t\x12\x14\n\x0coffset_bytes\x18\x02 \x01(\r\x12\x31\n\tdata_type\x18\x03 \x01(\x0e\x32\x1e.graspd.v1.PointField.DataType\"\xa9\x01\n\x08\x44\x61taType\x12\x19\n\x15\x44\x41TA_TYPE_UNSPECIFIED\x10\x00\x12\x15\n\x11\x44\x41TA_TYPE_FLOAT32\x10\x01\x12\x15\n\x11\x44\x41TA_TYPE_FLOAT64\x10\x02\x12\x13\n\x0f\x44\x41TA_TYPE_UINT8\x10\x03\x12\x14\n\x10\x44\x41TA_TYPE_UINT16\x10\x04\x12\x14\n\x10\x44\x41TA_TYPE_UINT32\x10\x05\x12\x13\n\x0f\x44\x41TA_TYPE_INT32\x10\x06\"\xa3\x01\n\nPointCloud\x12\x10\n\x08\x66rame_id\x18\x01 \x01(\t\x12\x13\n\x0bpoint_count\x18\x02 \x01(\r\x12\x1a\n\x12point_stride_bytes\x18\x03 \x01(\r\x12%\n\x06\x66ields\x18\x04 \x03(\x0b\x32\x15.graspd.v1.PointField\x12\x0c\n\x04\x64\x61ta\x18\x05 \x01(\x0c\x12\r\n\x05width\x18\x06 \x01(\r\x12\x0e\n\x06height\x18\x07 \x01(\r\"P\n\tViewpoint\x12$\n\x08position\x18\x01 \x01(\x0b\x32\x12.graspd.v1.Vector3\x12\x1d\n\x04pose\x18\x02 \x01(\x0b\x32\x0f.graspd.v1.Pose\"]\n\x0bSensedCloud\x12$\n\x05\x63loud\x18\x01 \x01(\x0b\x32\x15.graspd.v1.PointCloud\x12(\n\nviewpoints\x18\x02 \x03(\x0b\x32\x14.graspd.v1.Viewpointb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
@@ -37,9 +37,9 @@ if not _descriptor._USE_C_DESCRIPTORS:
   _globals['_POINTFIELD_DATATYPE']._serialized_start=171
   _globals['_POINTFIELD_DATATYPE']._serialized_end=340
   _globals['_POINTCLOUD']._serialized_start=343
-  _globals['_POINTCLOUD']._serialized_end=475
-  _globals['_VIEWPOINT']._serialized_start=477
-  _globals['_VIEWPOINT']._serialized_end=557
-  _globals['_SENSEDCLOUD']._serialized_start=559
-  _globals['_SENSEDCLOUD']._serialized_end=652
+  _globals['_POINTCLOUD']._serialized_end=506
+  _globals['_VIEWPOINT']._serialized_start=508
+  _globals['_VIEWPOINT']._serialized_end=588
+  _globals['_SENSEDCLOUD']._serialized_start=590
+  _globals['_SENSEDCLOUD']._serialized_end=683
 # @@protoc_insertion_point(module_scope)

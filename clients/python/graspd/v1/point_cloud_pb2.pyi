@@ -35,18 +35,22 @@ class PointField(_message.Message):
     def __init__(self, name: _Optional[str] = ..., offset_bytes: _Optional[int] = ..., data_type: _Optional[_Union[PointField.DataType, str]] = ...) -> None: ...
 
 class PointCloud(_message.Message):
-    __slots__ = ("frame_id", "point_count", "point_stride_bytes", "fields", "data")
+    __slots__ = ("frame_id", "point_count", "point_stride_bytes", "fields", "data", "width", "height")
     FRAME_ID_FIELD_NUMBER: _ClassVar[int]
     POINT_COUNT_FIELD_NUMBER: _ClassVar[int]
     POINT_STRIDE_BYTES_FIELD_NUMBER: _ClassVar[int]
     FIELDS_FIELD_NUMBER: _ClassVar[int]
     DATA_FIELD_NUMBER: _ClassVar[int]
+    WIDTH_FIELD_NUMBER: _ClassVar[int]
+    HEIGHT_FIELD_NUMBER: _ClassVar[int]
     frame_id: str
     point_count: int
     point_stride_bytes: int
     fields: _containers.RepeatedCompositeFieldContainer[PointField]
     data: bytes
-    def __init__(self, frame_id: _Optional[str] = ..., point_count: _Optional[int] = ..., point_stride_bytes: _Optional[int] = ..., fields: _Optional[_Iterable[_Union[PointField, _Mapping]]] = ..., data: _Optional[bytes] = ...) -> None: ...
+    width: int
+    height: int
+    def __init__(self, frame_id: _Optional[str] = ..., point_count: _Optional[int] = ..., point_stride_bytes: _Optional[int] = ..., fields: _Optional[_Iterable[_Union[PointField, _Mapping]]] = ..., data: _Optional[bytes] = ..., width: _Optional[int] = ..., height: _Optional[int] = ...) -> None: ...
 
 class Viewpoint(_message.Message):
     __slots__ = ("position", "pose")
