@@ -80,3 +80,83 @@ def floor_scene(tilt_deg: float = 0.0, objects: bool = True) -> tuple[ViewCloud,
     target = np.zeros(3)
     viewpoints = look_at_viewpoints(target, 0.8, STEREO_AZIMUTHS, 50.0)
     return multi_view_cloud(meshes, viewpoints, target), rot[:, 2]
+
+
+# -- depth images: a table with two boxes, a floor and a pillar beyond the table ------------
+
+TABLE_BOXES = {  # name: (centre x, centre y, size x, size y, height), standing on z = 0
+    "tall_box": (0.06, -0.04, 0.06, 0.04, 0.10),
+    "cube": (-0.08, 0.07, 0.05, 0.05, 0.06),
+}
+INTRINSICS = (300.0, 300.0, 159.5, 119.5)  # fx, fy, cx, cy of a 320 x 240 camera
+IMAGE_SIZE = (240, 320)  # height, width
+
+
+def _placed_box(x: float, y: float, z0: float, sx: float, sy: float, sz: float):
+    mesh = box_mesh((sx, sy, sz))
+    mesh.translate([x, y, z0])
+    return mesh
+
+
+def table_scene() -> dict[str, o3d.geometry.TriangleMesh]:
+    """An 80 x 60 cm table top at z = 0 (2 cm thick) on a floor 70 cm below, two boxes on it
+    (TABLE_BOXES) and a pillar standing on the floor beyond the table, rising 40 cm above it."""
+    meshes = {"table": _placed_box(0.0, 0.0, -0.02, 0.80, 0.60, 0.02)}
+    meshes["floor"] = _placed_box(0.0, 0.0, -0.72, 4.0, 4.0, 0.02)
+    meshes["pillar"] = _placed_box(-0.47, 0.0, -0.70, 0.10, 0.30, 1.10)
+    for name, (x, y, sx, sy, h) in TABLE_BOXES.items():
+        meshes[name] = _placed_box(x, y, 0.0, sx, sy, h)
+    return meshes
+
+
+def look_at_pose(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """T_world_camera of an optical frame (+x right, +y down, +z forward) at ``eye`` looking at
+    ``target`` with the world's z up."""
+    z = np.asarray(target, dtype=np.float64) - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    t = np.eye(4)
+    t[:3, :3] = np.stack([x, y, z], axis=1)
+    t[:3, 3] = eye
+    return t
+
+
+def table_cameras() -> list[np.ndarray]:
+    """Two cameras 0.6 m from the table's centre, 55 degrees up, 70 degrees apart."""
+    target = np.array([0.0, 0.0, 0.03])
+    eyes = look_at_viewpoints(target, 0.6, [0.0, 70.0], 55.0)
+    return [look_at_pose(e, target) for e in eyes]
+
+
+def render_depth(
+    meshes: dict[str, o3d.geometry.TriangleMesh],
+    camera_pose: np.ndarray,
+    intrinsics: tuple[float, float, float, float] = INTRINSICS,
+    size: tuple[int, int] = IMAGE_SIZE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(depth (H, W) float metres along the optical axis, 0 where nothing was hit; the world
+    points hit (H, W, 3), NaN where none; the name index hit (H, W), -1 where none)."""
+    scene = o3d.t.geometry.RaycastingScene()
+    ids = {}
+    for name, mesh in meshes.items():
+        ids[scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(mesh))] = name
+    fx, fy, cx, cy = intrinsics
+    h, w = size
+    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    # Directions with unit optical-axis component, so that t_hit is the depth itself.
+    d_cam = np.stack([(u - cx) / fx, (v - cy) / fy, np.ones_like(u)], axis=-1)
+    d = d_cam @ camera_pose[:3, :3].T
+    o = np.broadcast_to(camera_pose[:3, 3], d.shape)
+    rays = o3d.core.Tensor(np.concatenate([o, d], axis=-1).astype(np.float32))
+    hit = scene.cast_rays(rays)
+    t = hit["t_hit"].numpy().astype(np.float64)
+    geometry = hit["geometry_ids"].numpy().astype(np.int64)
+    ok = np.isfinite(t)
+    depth = np.where(ok, t, 0.0)
+    points = np.where(ok[..., None], o + t[..., None] * d, np.nan)
+    names = list(meshes)
+    which = np.full(t.shape, -1, dtype=np.int64)
+    which[ok] = [names.index(ids[g]) for g in geometry[ok]]
+    return depth, points, which

@@ -26,7 +26,8 @@ from services.detection.neighbors import NeighborIndex
 from services.detection.parallel import map_chunks
 from services.detection.params import CandidateParams, ImageParams
 from services.detection.preprocess import PreparedCloud, prepare_cloud
-from services.detection.support_plane import above_support_plane
+from services.detection.support_plane import fit_support_plane
+from services.detection.tabletop import TabletopScene, find_tabletop
 
 
 @dataclass(frozen=True)
@@ -65,50 +66,84 @@ class CandidateSet:
         return out
 
 
+@dataclass(frozen=True)
+class RegionPool:
+    """Where the samples were drawn from: the pool's positions, and the tabletop scene (or
+    the plane alone, with sample_above_plane) that narrowed it."""
+
+    points: np.ndarray
+    scene: TabletopScene | None = None
+
+
+def region_pool(
+    prepared: PreparedCloud,
+    region: GraspRegion | None,
+    seed: int,
+    above_plane: float | None = None,
+    tabletop: bool = False,
+) -> RegionPool:
+    """The positions samples are drawn from: C_G's preprocessed points (or its given sample
+    points), above the support plane with ``above_plane``, on the clusters standing on it
+    with ``tabletop`` (tabletop.py; the height cut is ``above_plane`` when given)."""
+    if region is not None and region.sample_points is not None:
+        return RegionPool(region.sample_points)
+    if region is None:
+        candidates = np.arange(len(prepared.points))
+    elif region.indices is not None:
+        n_in = len(prepared.voxel_of_input)
+        bad = (region.indices < 0) | (region.indices >= n_in)
+        if bad.any():
+            raise InvalidArgumentError(
+                region.field,
+                f"index {int(region.indices[bad][0])} is out of range for {n_in} points",
+            )
+        voxels = prepared.voxel_of_input[region.indices]
+        candidates = np.unique(voxels[voxels >= 0])
+        if len(candidates) == 0:
+            raise InvalidArgumentError(
+                region.field,
+                "none of these points survives preprocessing "
+                "(all are non-finite or outside the workspace)",
+            )
+    else:
+        assert region.box is not None
+        candidates = np.flatnonzero(region.box.contains(prepared.points))
+        if len(candidates) == 0:
+            raise InvalidArgumentError(region.field, "holds no point of the cloud")
+    scene = None
+    if tabletop:
+        scene = find_tabletop(
+            prepared.points, prepared.viewpoints, seed, above_plane, prepared.normals
+        )
+        candidates = candidates[scene.mask(len(prepared.points))[candidates]]
+    elif above_plane is not None:
+        plane = fit_support_plane(prepared.points, prepared.viewpoints, seed)
+        if plane is not None:
+            scene = TabletopScene(plane)
+            candidates = candidates[plane.height(prepared.points[candidates]) > above_plane]
+    return RegionPool(prepared.points[candidates], scene)
+
+
+def draw_samples(pool: np.ndarray, num_samples: int, seed: int) -> np.ndarray:
+    """Up to ``num_samples`` of the pool's positions, uniformly at random without replacement."""
+    rng = np.random.default_rng(seed)
+    if len(pool) > num_samples:
+        pool = pool[np.sort(rng.choice(len(pool), size=num_samples, replace=False))]
+    return pool
+
+
 def region_samples(
     prepared: PreparedCloud,
     region: GraspRegion | None,
     num_samples: int,
     seed: int,
     above_plane: float | None = None,
+    tabletop: bool = False,
 ) -> np.ndarray:
-    """Draw up to ``num_samples`` sample positions uniformly at random from C_G; with
-    ``above_plane``, from its points more than that far above the support plane (positions
-    given as sample_points are used as given)."""
-    rng = np.random.default_rng(seed)
-    if region is not None and region.sample_points is not None:
-        pool = region.sample_points
-    else:
-        if region is None:
-            candidates = np.arange(len(prepared.points))
-        elif region.indices is not None:
-            n_in = len(prepared.voxel_of_input)
-            bad = (region.indices < 0) | (region.indices >= n_in)
-            if bad.any():
-                raise InvalidArgumentError(
-                    "region.indices",
-                    f"index {int(region.indices[bad][0])} is out of range for {n_in} points",
-                )
-            voxels = prepared.voxel_of_input[region.indices]
-            candidates = np.unique(voxels[voxels >= 0])
-            if len(candidates) == 0:
-                raise InvalidArgumentError(
-                    "region.indices",
-                    "none of these points survives preprocessing "
-                    "(all are non-finite or outside the workspace)",
-                )
-        else:
-            assert region.box is not None
-            candidates = np.flatnonzero(region.box.contains(prepared.points))
-            if len(candidates) == 0:
-                raise InvalidArgumentError("region.box", "holds no point of the cloud")
-        if above_plane is not None:
-            above = above_support_plane(prepared.points, prepared.viewpoints, above_plane, seed)
-            candidates = candidates[above[candidates]]
-        pool = prepared.points[candidates]
-    if len(pool) > num_samples:
-        pool = pool[np.sort(rng.choice(len(pool), size=num_samples, replace=False))]
-    return pool
+    """Draw up to ``num_samples`` sample positions uniformly at random from C_G (region_pool
+    says which); positions given as sample_points are used as given."""
+    pool = region_pool(prepared, region, seed, above_plane, tabletop).points
+    return draw_samples(pool, num_samples, seed)
 
 
 @dataclass(frozen=True)
@@ -121,6 +156,8 @@ class SearchInputs:
     frames: LocalFrames
     num_samples: int
     timings: dict[str, float]
+    region_points: int = 0  # the pool the samples were drawn from
+    scene: TabletopScene | None = None
 
     def candidate_set(
         self, chunk: CandidateChunk, hand: HandGeometry, workers: int, timings: dict | None = None
@@ -153,16 +190,17 @@ def search_inputs(
     timings: dict[str, float] = {}
     prepared = prepare_cloud(cloud, params, timings)
     t0 = time.perf_counter()
-    samples = region_samples(
-        prepared, region, params.num_samples, params.seed, params.sample_above_plane
-    )
+    pool = region_pool(prepared, region, params.seed, params.sample_above_plane, params.tabletop)
+    samples = draw_samples(pool.points, params.num_samples, params.seed)
     index = NeighborIndex(prepared.points)
     frames = estimate_frames(
         index, prepared.normals, samples, params.frame_radius, params.frame_max_nn
     )
     # "candidates" starts with the sampling and the frames; the search adds its own time.
     timings["candidates"] = time.perf_counter() - t0
-    return SearchInputs(prepared, index, frames, len(samples), timings)
+    return SearchInputs(
+        prepared, index, frames, len(samples), timings, len(pool.points), pool.scene
+    )
 
 
 def candidate_chunks(

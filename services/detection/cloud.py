@@ -137,6 +137,9 @@ class GraspRegion:
     indices: np.ndarray | None = None
     sample_points: np.ndarray | None = None
     box: Box | None = None
+    # The request field errors about the region name ("region.indices" in-process; the
+    # transports name their message's field, e.g. region.mask.mask).
+    field: str = "region"
 
     def __post_init__(self) -> None:
         given = [x is not None for x in (self.indices, self.sample_points, self.box)]
@@ -144,6 +147,9 @@ class GraspRegion:
             raise InvalidArgumentError(
                 "region", "give one of indices, sample_points or box, not several"
             )
+        if self.field == "region" and any(given):
+            kind = ("indices", "sample_points", "box")[given.index(True)]
+            object.__setattr__(self, "field", f"region.{kind}")
 
     @classmethod
     def from_indices(cls, indices: object) -> GraspRegion:

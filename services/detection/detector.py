@@ -39,6 +39,7 @@ from services.detection.grasps import Grasps
 from services.detection.hand import HandGeometry
 from services.detection.params import CandidateParams, ImageParams
 from services.detection.pipeline import run_detection
+from services.detection.tabletop import TabletopScene
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,8 @@ class DetectResult:
     candidate_count: int
     seconds: dict[str, float]
     model: str
+    region_points: int = 0
+    scene: TabletopScene | None = None
 
 
 @dataclass(frozen=True)
@@ -214,4 +217,6 @@ class Detector:
             seconds=seconds,
             model=self.model_ids[req.representation]
             + (", mirror-averaged" if req.mirror_average else ""),
+            region_points=run.region_points,
+            scene=run.scene,
         )

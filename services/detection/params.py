@@ -48,6 +48,9 @@ class CandidateParams:
     # Sample only points more than this far (m) above the plane holding most of the cloud
     # (support_plane.py; GPD's sample_above_plane). None: sample the whole region.
     sample_above_plane: float | None = None
+    # Sample only on the clusters standing on the support plane (tabletop.py); the height cut
+    # is sample_above_plane when given.
+    tabletop: bool = False
     # Threads for the hand search and the images (0: one per available CPU). Results do not
     # depend on it.
     workers: int = 0

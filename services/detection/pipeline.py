@@ -22,6 +22,7 @@ from services.detection.hand import HandGeometry
 from services.detection.hand_search import ClosingRegionPoints
 from services.detection.images import num_channels
 from services.detection.params import CandidateParams, ImageParams
+from services.detection.tabletop import TabletopScene
 
 STAGES = ("preprocess", "normals", "candidates", "images", "classify")
 
@@ -31,6 +32,8 @@ class DetectionRun:
     candidates: CandidateSet
     images: np.ndarray | None  # None when run with a budget (only the grasps are kept)
     seconds: dict[str, float | None]  # per stage and "total"; classify is None without a model
+    region_points: int = 0  # the pool the samples were drawn from (candidates.region_pool)
+    scene: TabletopScene | None = None  # with tabletop or sample_above_plane
 
     @property
     def points_held(self) -> np.ndarray:
@@ -146,4 +149,4 @@ def run_detection(
     )
     seconds: dict[str, float | None] = {s: timings.get(s) for s in STAGES}
     seconds["total"] = time.perf_counter() - t0
-    return DetectionRun(cs, all_images, seconds)
+    return DetectionRun(cs, all_images, seconds, inputs.region_points, inputs.scene)
