@@ -32,7 +32,7 @@ from google.protobuf.descriptor import FieldDescriptor
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
-from graspd.client import build_detect_request
+from graspd.client import DepthCamera, build_detect_request
 from graspd.processes import service_process
 from graspd.schema import wire
 from graspd.v1 import detection_pb2, joints_pb2, planning_pb2, robot_pb2
@@ -143,8 +143,30 @@ def valid_request(service: str, method: str, rng: random.Random):
     """A well-formed request to mutate (small, so a valid case costs little)."""
     if service == "detection":
         g = np.random.default_rng(rng.randrange(2**32))
-        pts = g.normal([0, 0, 0.6], 0.03, (rng.choice([1, 50, 400]), 3))
-        req = build_detect_request(pts, [[0, 0, 0]], num_samples=rng.choice([1, 5, 20]), seed=1)
+        kind = rng.choice(["cloud", "cloud", "depth", "organized"])
+        samples = rng.choice([1, 5, 20])
+        if kind == "depth":  # a 32 x 24 depth image of a bump, with or without a mask
+            depth = (600 + 30 * g.standard_normal((24, 32))).astype(np.uint16)
+            depth[g.random((24, 32)) < 0.2] = 0
+            cam = DepthCamera(depth, (30.0, 30.0, 15.5, 11.5), camera_pose=np.eye(4))
+            mask = (depth > 0) if rng.random() < 0.5 else None
+            req = build_detect_request(
+                None,
+                depth_images=[cam],
+                mask=mask,
+                num_samples=samples,
+                seed=1,
+                tabletop=rng.random() < 0.3,
+            )
+        elif kind == "organized":
+            pts = g.normal([0, 0, 0.6], 0.03, (12, 16, 3))
+            pts[g.random((12, 16)) < 0.2] = np.nan
+            req = build_detect_request(
+                pts, [[0, 0, 0]], mask=g.random((12, 16)) < 0.5, num_samples=samples, seed=1
+            )
+        else:
+            pts = g.normal([0, 0, 0.6], 0.03, (rng.choice([1, 50, 400]), 3))
+            req = build_detect_request(pts, [[0, 0, 0]], num_samples=samples, seed=1)
         if method == "BatchDetectGrasps":
             return detection_pb2.BatchDetectGraspsRequest(requests=[req, req])
         return req
@@ -180,6 +202,23 @@ def mutate(msg, values: dict, rng: random.Random):
     clouds = []
     if isinstance(out, detection_pb2.DetectGraspsRequest):
         clouds = [out.cloud.cloud]
+        images = [d.depth for d in out.depth_images]
+        if out.region.HasField("mask"):
+            images.append(out.region.mask.mask)
+        for im in images:
+            _damage_image(im, rng)
+        for d in out.depth_images:
+            r = rng.random()
+            if r < 0.1:
+                d.depth_scale = rng.choice([0.0, -1.0, 1.0, 1e-9, float("nan"), 1e300])
+            elif r < 0.2:
+                setattr(
+                    d.intrinsics,
+                    rng.choice(["fx", "fy", "cx", "cy"]),
+                    rng.choice([0.0, -5.0, float("inf"), 1e-300]),
+                )
+            elif r < 0.3:
+                d.camera_pose.orientation.w = rng.choice([0.0, 2.0, float("nan")])
     elif isinstance(out, planning_pb2.PlanGraspsRequest):
         clouds = [out.cloud]
     for c in clouds:
@@ -200,6 +239,19 @@ def mutate(msg, values: dict, rng: random.Random):
         elif r < 0.7:
             c.point_count = rng.choice([0, 1, 2**32 - 1])
     return out
+
+
+def _damage_image(im, rng: random.Random) -> None:
+    """Wrong sizes, encodings and bytes for an Image message."""
+    r = rng.random()
+    if r < 0.1 and im.data:
+        im.data = im.data[: rng.randrange(len(im.data))]
+    elif r < 0.2:
+        im.width, im.height = rng.choice([(0, 0), (1, 10**6), (2**32 - 1, 2), (16, 12)])
+    elif r < 0.3:
+        im.encoding = rng.randrange(0, 8)
+    elif r < 0.4:
+        im.data = rng.choice([b"", b"\x89PNG\r\n\x1a\n" + bytes(40), bytes(rng.randrange(64))])
 
 
 class Fuzzer:

@@ -22,6 +22,7 @@ from graspd.v1 import image_pb2
 Encoding = image_pb2.Image
 DEFAULT_INTEGER_SCALE = 0.001  # metres per unit: millimetres, what most depth sensors store
 MEDIAN_DEPTH_RANGE_M = (0.1, 10.0)  # a depth scale placing the median outside is refused
+MAX_PNG_PIXELS = 50_000_000  # masks and colour images too: 8K x 6K
 UNIT_QUATERNION_TOLERANCE = 1e-3  # JSON users round; beyond this the pose is not rigid
 
 
@@ -40,7 +41,7 @@ def decode_image(
     """An (H, W) (or (H, W, 3) for RGB8 / colour PNG) array of an Image message whose kind is
     one of ``allowed`` ("uint8", "uint16", "float32", "rgb8")."""
     if msg.encoding == Encoding.ENCODING_PNG:
-        arr = _decode_png(msg.data, field)
+        arr = _decode_png(msg.data, field, max_pixels)
         if (msg.width or msg.height) and (msg.height, msg.width) != arr.shape[:2]:
             raise InvalidArgumentError(
                 f"{field}.width",
@@ -83,13 +84,20 @@ def _kind(arr: np.ndarray) -> str:
     return {"u1": "uint8", "u2": "uint16", "f4": "float32"}[arr.dtype.str[1:]]
 
 
-def _decode_png(data: bytes, field: str) -> np.ndarray:
+def _decode_png(data: bytes, field: str, max_pixels: int | None = None) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
     if not data.startswith(wire.PNG_SIGNATURE):
         raise InvalidArgumentError(f"{field}.data", "is not a PNG file (no PNG signature)")
+    limit = MAX_PNG_PIXELS if max_pixels is None else min(max_pixels, MAX_PNG_PIXELS)
     try:
         with Image.open(io.BytesIO(data)) as im:
+            # The header is read first: a small file may claim a huge image.
+            w, h = im.size
+            if w * h > limit:
+                raise ResourceExhaustedError(
+                    f"{field}.data", f"the PNG is {w} x {h} pixels, more than the {limit} allowed"
+                )
             im.load()
             mode = im.mode
             if mode in ("I;16", "I;16B", "I;16L"):
@@ -103,7 +111,13 @@ def _decode_png(data: bytes, field: str) -> np.ndarray:
                 return np.asarray(im.convert("L"), dtype=np.uint8)
             if mode in ("RGB", "RGBA", "LA"):
                 return np.asarray(im.convert("RGB"), dtype=np.uint8)
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
+    except (
+        UnidentifiedImageError,
+        OSError,
+        ValueError,
+        SyntaxError,
+        Image.DecompressionBombError,
+    ) as exc:
         raise InvalidArgumentError(f"{field}.data", f"unreadable PNG: {exc}") from None
     raise InvalidArgumentError(f"{field}.data", f"PNG mode {mode!r} is not supported")
 
