@@ -44,8 +44,9 @@ def local_detect(req, args: argparse.Namespace, num_points: int):
     from services.detection.detector import Detector, DetectorConfig
     from services.detection.wire import decode_request, encode_result
 
+    representation = getattr(args, "representation", None) or "15"
     detector = Detector(
-        DetectorConfig(representations=(args.channels,), backend=args.backend, device=args.device)
+        DetectorConfig(representations=(representation,), backend=args.backend, device=args.device)
     )
     detector.load()
     return encode_result(detector.detect(decode_request(req, max_points=num_points)))

@@ -1,66 +1,215 @@
-"""``graspd detect SCAN``: scored grasps of a point-cloud file, through a detection service
-(``--server``) or, with the detection extra installed, in this process. Both paths build the
-same DetectGraspsRequest, so they give the same grasps."""
+"""``graspd detect SCAN``: scored grasps of a point-cloud file or of one camera's depth image,
+through a detection service (``--server``) or, with the detection extra installed, in this
+process. Both paths build the same DetectGraspsRequest, so they give the same grasps.
+
+SCAN is a cloud (PCD, PLY, XYZ; an NPY of shape (N, 3), or (H, W, 3) for an organized cloud)
+or a depth image (a PNG, or an NPY of shape (H, W)) with ``--intrinsics``. Every option of
+the request is a flag, from the one table in graspd.schema.request_options."""
 
 from __future__ import annotations
 
 import argparse
+import struct
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from graspd.cli.arguments import (
-    MIRROR_AVERAGE_HELP,
     add_backend_arguments,
-    add_scan_arguments,
+    add_depth_arguments,
+    add_viewpoint_argument,
     print_grasp_table,
+    read_matrix,
 )
 from graspd.cli.output import add_json_argument, emit_json, note
 from graspd.cli.plugins import install_hint
+from graspd.schema.errors import InvalidArgumentError
 
 LOCAL_DETECT = "local_detect"  # the hook the detection extra provides
+SCAN = "scan"
 
 
 def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
-    det = sub.add_parser("detect", help="scored grasps of a point-cloud file")
-    add_scan_arguments(det)
+    from graspd.schema.request_options import add_request_arguments
+
+    det = sub.add_parser(
+        "detect",
+        help="scored grasps of a point-cloud file or a depth image",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    det.add_argument(
+        SCAN,
+        help="a point-cloud file (PCD, PLY, XYZ, NPY (N, 3) or (H, W, 3)) or a depth image "
+        "(PNG, NPY (H, W); with --intrinsics)",
+    )
+    add_viewpoint_argument(det)
+    add_depth_arguments(det)
     det.add_argument("--server", help="detection service: host:port (gRPC) or http://host:port")
     det.add_argument("--timeout", type=float, default=60.0, help="seconds (with --server)")
-    det.add_argument("--num-samples", type=int, default=500)
-    det.add_argument("--seed", type=int, default=0)
-    det.add_argument("--channels", choices=("15", "3"), default="15")
-    det.add_argument("--min-score", type=float, default=None)
-    det.add_argument("--max-grasps", type=int, default=0, help="0: all")
-    det.add_argument("--cluster", action="store_true", help="GPD's grasp clustering")
-    det.add_argument("--mirror-average", action="store_true", help=MIRROR_AVERAGE_HELP)
     add_backend_arguments(det, "in-process only; a server has its own")
     det.add_argument("--top", type=int, default=10, help="grasps printed and drawn")
     add_json_argument(det, "the grasps, best first")
     det.add_argument("--png", metavar="OUT.png", help="draw the cloud and the best grasps")
+    add_request_arguments(det)
     det.set_defaults(fn=lambda args: cmd_detect(args, hooks))
 
 
+@dataclass
+class ScanInput:
+    """What SCAN held: the request's points (for counting and drawing) and how to say it."""
+
+    kind: str  # "cloud", "organized cloud" or "depth image"
+    points: np.ndarray | None  # (N, 3) in the request's frame, NaN rows kept; None: a depth image
+    viewpoints: np.ndarray | None
+    num_points: int  # points (or pixels) the request carries
+    image_size: tuple[int, int] | None = None
+    camera_pose: np.ndarray | None = None  # a depth image's T_frame_camera
+
+    def describe(self) -> str:
+        if self.kind == "depth image":
+            h, w = self.image_size or (0, 0)
+            return f"{w} x {h} depth image"
+        valid = int(np.isfinite(self.points).all(axis=1).sum())
+        if self.kind == "organized cloud":
+            h, w = self.image_size or (0, 0)
+            return f"{valid} points ({w} x {h} organized)"
+        return f"{valid} points"
+
+
+def _png_size(data: bytes, label: str) -> tuple[int, int]:
+    """(height, width) from a PNG's IHDR chunk."""
+    if len(data) < 24 or data[12:16] != b"IHDR":
+        raise InvalidArgumentError(label, "is not a PNG file")
+    width, height = struct.unpack(">II", data[16:24])
+    return height, width
+
+
+def _decode_png(data: bytes, label: str) -> np.ndarray:
+    """A depth PNG's array, for drawing only (the server decodes PNGs; this needs Pillow)."""
+    try:
+        import io
+
+        from PIL import Image
+    except ImportError:
+        raise InvalidArgumentError(
+            label, "drawing a PNG depth image here needs Pillow (pip install pillow)"
+        ) from None
+    return np.asarray(Image.open(io.BytesIO(data)))
+
+
+def depth_points(
+    depth: np.ndarray,
+    intrinsics: tuple[float, float, float, float],
+    depth_scale: float | None,
+    camera_pose: np.ndarray | None,
+) -> np.ndarray:
+    """(H*W, 3) points of a depth image (NaN rows where it has no depth), in the pose's frame:
+    the pinhole model the server uses (x = (u - cx) z / fx, y = (v - cy) z / fy)."""
+    fx, fy, cx, cy = intrinsics
+    d = np.asarray(depth)
+    scale = (1.0 if d.dtype.kind == "f" else 0.001) if depth_scale is None else depth_scale
+    z = d.astype(np.float64) * scale
+    z[~np.isfinite(z) | (z <= 0)] = np.nan
+    v, u = np.mgrid[0 : d.shape[0], 0 : d.shape[1]]
+    pts = np.stack([(u - cx) * z / fx, (v - cy) * z / fy, z], axis=2).reshape(-1, 3)
+    if camera_pose is not None:
+        pts = pts @ camera_pose[:3, :3].T + camera_pose[:3, 3]
+    return pts
+
+
+def _read_color(path: str) -> np.ndarray | bytes:
+    p = Path(path)
+    if not p.is_file():
+        raise InvalidArgumentError("--color", f"no such file: {p}")
+    data = p.read_bytes()
+    if p.suffix.lower() == ".npy":
+        from graspd.schema.cloud_files import load_npy
+
+        return load_npy(data, "--color")
+    return data
+
+
+def _refuse_depth_flags(args: argparse.Namespace, kind: str) -> None:
+    for flag, value in (
+        ("--intrinsics", args.intrinsics),
+        ("--depth-scale", args.depth_scale),
+        ("--camera-pose", args.camera_pose),
+        ("--color", args.color),
+    ):
+        if value is not None:
+            raise InvalidArgumentError(
+                flag, f"applies to a depth image, and {args.scan} is a {kind}"
+            )
+
+
+def build_scan_request(args: argparse.Namespace):
+    """The DetectGraspsRequest for SCAN and the flags, and what SCAN held."""
+    from graspd.client import DepthCamera, build_detect_request
+    from graspd.schema.cloud_files import detect_format, is_depth_array, load_npy, read_cloud
+    from graspd.schema.request_options import apply_arguments
+    from graspd.schema.wire import PNG_SIGNATURE, pose_from_matrix
+
+    path = Path(args.scan)
+    if not path.is_file():
+        raise InvalidArgumentError(SCAN, f"no such file: {path}")
+    data = path.read_bytes()
+    depth: np.ndarray | bytes | None = None
+    if data.startswith(PNG_SIGNATURE):
+        depth = data
+    elif path.suffix.lower() == ".npy":
+        array = load_npy(data, SCAN)
+        if is_depth_array(array):
+            depth = array
+    frame_id = path.stem
+    if depth is None:
+        cloud = read_cloud(data, detect_format(data, path.name), field=SCAN)
+        kind = "organized cloud" if cloud.organized else "cloud"
+        _refuse_depth_flags(args, kind)
+        if args.mask is not None and not cloud.organized:
+            raise InvalidArgumentError(
+                "--mask",
+                f"{args.scan} is not an organized cloud (its PCD HEIGHT is 1): a mask applies "
+                "to a depth image or an organized cloud",
+            )
+        viewpoints = np.array(args.viewpoint) if args.viewpoint else None
+        req = build_detect_request(cloud.request_points(), viewpoints, frame_id=frame_id)
+        scan = ScanInput(kind, cloud.points, viewpoints, len(cloud.points), cloud.image_size)
+    else:
+        if args.intrinsics is None:
+            raise InvalidArgumentError(
+                "--intrinsics",
+                f"{args.scan} is a depth image: give its camera's --intrinsics FX FY CX CY",
+            )
+        if args.viewpoint:
+            raise InvalidArgumentError(
+                "--viewpoint", "a depth image's camera is its --camera-pose, not a viewpoint"
+            )
+        pose = None
+        if args.camera_pose is not None:
+            pose = read_matrix(args.camera_pose, "--camera-pose")
+            pose_from_matrix(pose, "--camera-pose")  # refuse a non-rigid one, naming the flag
+        if args.depth_scale is not None and not args.depth_scale > 0:
+            raise InvalidArgumentError("--depth-scale", f"must be > 0, got {args.depth_scale}")
+        color = _read_color(args.color) if args.color is not None else None
+        camera = DepthCamera(depth, tuple(args.intrinsics), args.depth_scale, pose, color)
+        req = build_detect_request(None, frame_id=frame_id, depth_images=[camera])
+        size = _png_size(depth, SCAN) if isinstance(depth, bytes) else depth.shape
+        viewpoints = None if pose is None else pose[:3, 3][None, :]
+        scan = ScanInput("depth image", None, viewpoints, size[0] * size[1], size, pose)
+    apply_arguments(req, args)
+    return req, scan
+
+
 def detect_scan(args: argparse.Namespace, hooks: dict):
-    """(points, viewpoints, GraspSet, stats) of a scan, from the server or in this process."""
-    from graspd.client import DetectionClient, build_detect_request
-    from graspd.cloud_files import read_points
+    """(ScanInput, GraspSet, DetectGraspsResponse) of SCAN, from the server or in this
+    process."""
+    from graspd.client import DetectionClient
     from graspd.grasps import GraspSet
 
-    points = read_points(args.scan)
-    viewpoints = np.array(args.viewpoint) if args.viewpoint else None
-    req = build_detect_request(
-        points,
-        viewpoints,
-        frame_id=Path(args.scan).stem,
-        num_samples=args.num_samples,
-        seed=args.seed,
-        representation=args.channels,
-        min_score=args.min_score,
-        max_grasps=args.max_grasps or None,
-        cluster=args.cluster,
-        mirror_average=args.mirror_average or None,
-    )
+    req, scan = build_scan_request(args)
     if args.server:
         with DetectionClient(args.server) as client:
             resp = client.detect_request(req, timeout_s=args.timeout)
@@ -71,32 +220,65 @@ def detect_scan(args: argparse.Namespace, hooks: dict):
                 "graspd: error: no --server given, and detecting in this process needs the "
                 f"detection service's code: pass --server HOST:PORT, or {install_hint('detection')}"
             )
-        resp = local(req, args, len(points))
-    return points, viewpoints, GraspSet.from_response(resp), resp.stats
+        resp = local(req, args, scan.num_points)
+    return scan, GraspSet.from_response(resp), resp
+
+
+def tabletop_json(resp) -> dict | None:
+    """The response's support plane and clusters as JSON (None when it has none)."""
+    if not resp.HasField("tabletop"):
+        return None
+    t = resp.tabletop
+    n = t.plane.normal
+
+    def vec(v) -> list[float]:
+        return [v.x, v.y, v.z]
+
+    return {
+        "plane": {
+            "normal": [n.x, n.y, n.z],
+            "offset_m": t.plane.offset_m,
+            "inlier_fraction": t.plane.inlier_fraction,
+        },
+        "clusters": [
+            {
+                "point_count": c.point_count,
+                "centroid": vec(c.centroid),
+                "bounds": {"min": vec(c.bounds.min_corner_m), "max": vec(c.bounds.max_corner_m)},
+            }
+            for c in t.clusters
+        ],
+    }
 
 
 def cmd_detect(args: argparse.Namespace, hooks: dict) -> int:
     from graspd.rpc import GraspdError
-    from graspd.schema.errors import InvalidArgumentError
 
     try:
-        points, viewpoints, grasps, stats = detect_scan(args, hooks)
+        scan, grasps, resp = detect_scan(args, hooks)
     except (GraspdError, InvalidArgumentError) as exc:
         print(f"graspd: error: {exc}", file=sys.stderr)
         return 2
+    stats = resp.stats
     where = args.server or "in-process"
     line = (
-        f"{args.scan}: {len(points)} points, {stats.candidate_count} candidates, "
-        f"{len(grasps)} grasps ({where}, {stats.total_seconds:.2f} s, {stats.model})"
+        f"{args.scan}: {scan.describe()}, {stats.region_points} region points, "
+        f"{stats.candidate_count} candidates, {len(grasps)} grasps "
+        f"({where}, {stats.total_seconds:.2f} s, {stats.model})"
     )
+    tabletop = tabletop_json(resp)
     if args.json:
         note(line)
         emit_json(
             args.json,
             {
                 "scan": str(args.scan),
+                "input": scan.kind,
                 "frame_id": grasps.frame_id,
                 "candidate_count": stats.candidate_count,
+                "points_used": stats.points_used,
+                "region_points": stats.region_points,
+                "tabletop": tabletop,
                 "seconds": dict(stats.stage_seconds, total=stats.total_seconds),
                 "model": stats.model,
                 "grasps": grasps.to_dicts(),
@@ -104,13 +286,37 @@ def cmd_detect(args: argparse.Namespace, hooks: dict) -> int:
         )
     else:
         print(line)
+        if tabletop is not None:
+            p = tabletop["plane"]
+            normal = " ".join(f"{v:+.3f}" for v in p["normal"])
+            print(
+                f"support plane: normal {normal}, offset {p['offset_m']:+.3f} m, "
+                f"{p['inlier_fraction']:.0%} of the points; {len(tabletop['clusters'])} clusters"
+            )
         print_grasp_table(
             grasps.positions, grasps.approaches, grasps.widths_m, grasps.scores, args.top
         )
     if args.png:
         from graspd.render import render_grasps_png
 
-        eye = viewpoints[0] if viewpoints is not None else None
+        points = scan.points
+        try:
+            if points is None:  # a depth image, back-projected here only to draw it
+                data = Path(args.scan).read_bytes()
+                if data.startswith(b"\x89PNG"):
+                    depth = _decode_png(data, "--png")
+                else:
+                    from graspd.schema.cloud_files import load_npy
+
+                    depth = load_npy(data, SCAN)
+                points = depth_points(
+                    depth, tuple(args.intrinsics), args.depth_scale, scan.camera_pose
+                )
+        except InvalidArgumentError as exc:
+            print(f"graspd: error: {exc}", file=sys.stderr)
+            return 2
+        points = points[np.isfinite(points).all(axis=1)]
+        eye = scan.viewpoints[0] if scan.viewpoints is not None else None
         render_grasps_png(args.png, points, grasps, eye=eye, top=args.top)
         (note if args.json else print)(f"wrote {args.png}")
     return 0
