@@ -1,7 +1,9 @@
 """Tabletop scenes: the objects standing on the support plane, so that sampling skips the
 table, its edges and whatever lies beyond it (a floor, a wall, people).
 
-The plane is the support plane of support_plane.py. Its extent is the convex hull of its
+The plane is the support plane of support_plane.py, the plane holding the most points, unless
+a parallel plane above it holds a large share of the cloud too: a table seen over a wider
+floor, whose top is then the support (the highest such plane). Its extent is the convex hull of its
 inliers seen from above (the table top as the cameras saw it). The points more than a small
 height above the plane whose foot lies inside that hull are grouped by Euclidean clustering
 (points within CLUSTER_DISTANCE of each other join one cluster), and a cluster is kept when its
@@ -28,6 +30,12 @@ HULL_CELL = 0.01  # inliers are reduced to cells of this size before their hull 
 # An inlier counts toward the table's extent only where its normal is within this of the
 # plane's: the foot of a wall or a box beside the table also lies within 5 mm of the plane.
 HULL_NORMAL_DEG = 30.0
+# A parallel plane above the dominant one is the table when it holds this share of the points
+# (an object's flat top holds far less) and lies within PARALLEL_DEG of it.
+TABLE_SHARE = 0.15
+PARALLEL_DEG = 10.0
+ABOVE_DOMINANT_M = 0.02
+CLUSTER_CELL = 0.01  # the points are clustered as cells of this size (then mapped back)
 
 
 @dataclass(frozen=True)
@@ -91,6 +99,37 @@ def inside_hull(points: np.ndarray, hull: np.ndarray) -> np.ndarray:
     return (cross >= -1e-9).all(axis=1)
 
 
+def support_plane(points: np.ndarray, viewpoints: np.ndarray, seed: int = 0) -> Plane | None:
+    """The dominant plane, or the highest large plane parallel to it (a table over a floor)."""
+    plane = fit_support_plane(points, viewpoints, seed)
+    while plane is not None:
+        above = plane.height(points) > ABOVE_DOMINANT_M
+        if above.sum() < TABLE_SHARE * len(points):
+            break
+        higher = fit_support_plane(points[above], viewpoints, seed)
+        if higher is None or higher.normal @ plane.normal < np.cos(np.radians(PARALLEL_DEG)):
+            break
+        share = (np.abs(higher.height(points)) <= INLIER_DISTANCE).mean()
+        if share < TABLE_SHARE:
+            break
+        plane = Plane(higher.normal, higher.offset, float(share))
+    return plane
+
+
+def _clusters(points: np.ndarray) -> np.ndarray:
+    """Euclidean cluster label of each point: cells of CLUSTER_CELL closer than
+    CLUSTER_DISTANCE join one cluster (DBSCAN with one point per core on the cells' centroids,
+    far cheaper than on every 3 mm point)."""
+    keys = np.floor(points / CLUSTER_CELL).astype(np.int64)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    centroids = np.zeros((len(first), 3))
+    np.add.at(centroids, inverse.reshape(-1), points)
+    centroids /= np.bincount(inverse.reshape(-1))[:, None]
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(centroids))
+    labels = np.asarray(pcd.cluster_dbscan(CLUSTER_DISTANCE, 1, print_progress=False))
+    return labels[inverse.reshape(-1)]
+
+
 def find_tabletop(
     points: np.ndarray,
     viewpoints: np.ndarray,
@@ -102,7 +141,7 @@ def find_tabletop(
     no plane is found or nothing stands on it. ``normals`` (the points' own) keep vertical
     surfaces that cross the plane out of the table's extent."""
     pts = np.asarray(points, dtype=np.float64)
-    plane = fit_support_plane(pts, viewpoints, seed)
+    plane = support_plane(pts, viewpoints, seed)
     if plane is None:
         return TabletopScene(None)
     cut = DEFAULT_HEIGHT_M if height is None else height
@@ -122,8 +161,7 @@ def find_tabletop(
     candidates = candidates[inside_hull(flat[candidates], hull)]
     if len(candidates) < MIN_CLUSTER_POINTS:
         return TabletopScene(plane)
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts[candidates]))
-    labels = np.asarray(pcd.cluster_dbscan(CLUSTER_DISTANCE, 1, print_progress=False))
+    labels = _clusters(pts[candidates])
     clusters = []
     for label in range(labels.max() + 1 if len(labels) else 0):
         idx = candidates[labels == label]

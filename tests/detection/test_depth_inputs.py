@@ -285,3 +285,24 @@ def test_region_points_are_reported(views, client):
     resp = client.detect_request(_depth_req(views, num_samples=5))
     assert resp.stats.region_points == resp.stats.points_used
     assert not resp.HasField("tabletop")
+
+
+def test_tabletop_takes_the_table_over_a_larger_floor():
+    """At 640 x 480 the floor beyond the table holds more voxels than the table: the dominant
+    plane is the floor, and the table, a large parallel plane above it, is the support."""
+    from services.detection.params import CandidateParams
+    from services.detection.preprocess import prepare_cloud
+    from services.detection.support_plane import fit_support_plane
+
+    k = (600.0, 600.0, 319.5, 239.5)
+    meshes = table_scene()
+    cams = [
+        DepthCamera(_mm(render_depth(meshes, pose, k, (480, 640))[0]), k, None, pose)
+        for pose in table_cameras()
+    ]
+    cloud = decode_request(build_detect_request(None, depth_images=cams), 10**6).cloud
+    prepared = prepare_cloud(cloud, CandidateParams())
+    assert fit_support_plane(prepared.points, prepared.viewpoints).offset < -0.6
+    scene = find_tabletop(prepared.points, prepared.viewpoints, normals=prepared.normals)
+    assert abs(scene.plane.offset) < 0.002
+    assert len(scene.clusters) == 2

@@ -1,0 +1,130 @@
+"""What the image-shaped inputs cost: decoding a depth image (raw and PNG) into the request's
+cloud, and the tabletop segmentation, against the request's whole detection.
+
+    python -m benchmarks.inputs [--width 640 --height 480] [--repeat 5] --json [FILE]
+
+The depth image is the raycast table scene of the tests (tests/scenes.py: a table with two
+boxes, a floor and a pillar beyond it) at the given size, as 16-bit millimetres. Timed: the
+transport-side decode (services/detection/wire.decode_request: checks, PNG decode,
+back-projection, fusion) of one and of two cameras, the tabletop segmentation
+(tabletop.find_tabletop) on the preprocessed cloud, and on table_mug.pcd (a real Kinect scan)
+the whole detection with 300 samples with and without ``tabletop``. Medians over --repeat
+runs, with the machine's CPU and versions: timings compare only on one machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from graspd.cli.output import add_json_argument, emit_json
+from graspd.client import DepthCamera, build_detect_request
+from graspd.schema.cloud_files import read_points
+from graspd.schema.machine import benchmark_fields
+from services.detection.params import CandidateParams
+from services.detection.preprocess import prepare_cloud
+from services.detection.tabletop import find_tabletop
+from services.detection.wire import decode_request
+
+
+def _median(fn, repeat: int) -> float:
+    fn()
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m benchmarks.inputs", description=__doc__)
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--repeat", type=int, default=5)
+    add_json_argument(p, "the figures")
+    args = p.parse_args(argv)
+
+    from PIL import Image
+
+    from services.detection.detector import Detector
+    from tests.scenes import render_depth, table_cameras, table_scene
+
+    w, h = args.width, args.height
+    k = (w * 300.0 / 320, w * 300.0 / 320, (w - 1) / 2, (h - 1) / 2)
+    meshes = table_scene()
+    depths = [
+        np.round(render_depth(meshes, pose, k, (h, w))[0] * 1000).astype(np.uint16)
+        for pose in table_cameras()
+    ]
+    poses = table_cameras()
+    buf = io.BytesIO()
+    Image.fromarray(depths[0]).save(buf, format="PNG")
+    png = buf.getvalue()
+    one_raw = build_detect_request(None, depth_images=[DepthCamera(depths[0], k, None, poses[0])])
+    one_png = build_detect_request(None, depth_images=[DepthCamera(png, k, None, poses[0])])
+    two = build_detect_request(
+        None, depth_images=[DepthCamera(d, k, None, t) for d, t in zip(depths, poses, strict=True)]
+    )
+    limit = 10 * w * h
+    cloud = decode_request(two, limit).cloud
+    prepared = prepare_cloud(cloud, CandidateParams())
+    scene = find_tabletop(prepared.points, prepared.viewpoints, normals=prepared.normals)
+
+    mug = read_points("examples/scans/table_mug.pcd")
+    detector = Detector()
+    detector.load()
+
+    def detect(tabletop: bool):
+        req = build_detect_request(mug, num_samples=300, tabletop=tabletop or None)
+        return detector.detect(decode_request(req, 10**7))
+
+    plain, table = detect(False), detect(True)
+    mug_prepared = prepare_cloud(
+        decode_request(build_detect_request(mug), 10**7).cloud, CandidateParams()
+    )
+    result = {
+        "image": f"{w} x {h}",
+        "png_bytes": len(png),
+        "decode_one_raw_s": _median(lambda: decode_request(one_raw, limit), args.repeat),
+        "decode_one_png_s": _median(lambda: decode_request(one_png, limit), args.repeat),
+        "decode_two_raw_s": _median(lambda: decode_request(two, limit), args.repeat),
+        "table_scene_points_used": len(prepared.points),
+        "table_scene_clusters": len(scene.clusters),
+        "tabletop_table_scene_s": _median(
+            lambda: find_tabletop(prepared.points, prepared.viewpoints, normals=prepared.normals),
+            args.repeat,
+        ),
+        "tabletop_table_mug_s": _median(
+            lambda: find_tabletop(
+                mug_prepared.points, mug_prepared.viewpoints, normals=mug_prepared.normals
+            ),
+            args.repeat,
+        ),
+        "table_mug_detect_s": {
+            "whole cloud": _median(lambda: detect(False), args.repeat),
+            "tabletop": _median(lambda: detect(True), args.repeat),
+        },
+        "table_mug_region_points": {
+            "whole cloud": plain.region_points,
+            "tabletop": table.region_points,
+        },
+        "table_mug_clusters": [len(c.indices) for c in table.scene.clusters],
+        **benchmark_fields(),
+    }
+    if args.json:
+        emit_json(args.json, result)
+    else:
+        json.dump(result, sys.stdout, indent=1)
+        print()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
