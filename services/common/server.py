@@ -11,7 +11,9 @@ module serves:
   or application/x-protobuf, answering in the format the Accept header asks for (JSON by
   default); the X-Server-Timeout header (seconds) is the HTTP deadline; /healthz (alive),
   /readyz (start-up done), /metrics (Prometheus), /docs and /openapi.json with the message
-  schemas generated from the .proto descriptors.
+  schemas generated from the .proto descriptors. A method may take other HTTP bodies too
+  (Method.body_formats: e.g. detection's point-cloud files), each decoded into its request
+  message under the same size limits, admission and error mapping.
 
 Requests are parsed inside the handler wrapper (gRPC gets raw bytes), so a malformed body is
 INVALID_ARGUMENT / 400, never an INTERNAL error from a deserializer.
@@ -30,7 +32,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from concurrent import futures
 from dataclasses import dataclass, field
 from importlib import metadata
@@ -103,6 +105,25 @@ class ServerSettings(BaseSettings):
     max_in_flight_mb: float = Field(default=256.0, gt=0.0)
 
 
+# (body, the content-type header with its parameters, query parameters) -> request message
+BodyDecoder = Callable[[bytes, str, Mapping[str, list[str]]], Message]
+
+
+@dataclass(frozen=True)
+class BodyFormat:
+    """HTTP request bodies a method takes besides protobuf's JSON mapping and binary protobuf
+    (a file as it is, with options as query parameters). ``decode`` turns one into the
+    method's request message; it runs where a JSON body would be parsed, after the size limit
+    and admission, and raises InvalidArgumentError naming the parameter at fault."""
+
+    content_types: tuple[str, ...]
+    decode: BodyDecoder
+    # OpenAPI: requestBody content entries (by content type) and query parameter objects.
+    openapi_content: Mapping[str, dict] = field(default_factory=dict)
+    openapi_parameters: tuple[dict, ...] = ()
+    description: str = ""
+
+
 @dataclass(frozen=True)
 class Method:
     name: str
@@ -113,6 +134,14 @@ class Method:
     http_method: str = "POST"
     summary: str = ""
     needs_ready: bool = True
+    body_formats: tuple[BodyFormat, ...] = ()
+
+    def body_format(self, content_type: str) -> BodyFormat | None:
+        """The BodyFormat taking this media type (no parameters, lower case), if any."""
+        for f in self.body_formats:
+            if content_type in f.content_types:
+                return f
+        return None
 
 
 @dataclass
@@ -329,7 +358,10 @@ class ServiceServer:
         json_body: bool,
         deadline: Deadline,
         authorization: str | None = None,
+        decode: Callable[[bytes], Message] | None = None,
     ) -> Message:
+        """Check access and admission, parse ``body`` (JSON or binary protobuf, or through
+        ``decode`` for a method's other body formats), run the handler."""
         token = self.settings.token
         if token and not hmac.compare_digest(
             (authorization or "").encode(), f"Bearer {token}".encode()
@@ -372,7 +404,7 @@ class ServiceServer:
             self._in_flight_bytes += size
         t0 = time.monotonic()
         try:
-            request = _parse(method.request_cls, body, json_body)
+            request = decode(body) if decode else _parse(method.request_cls, body, json_body)
             deadline = deadline.capped(self.settings.max_request_s)
             return method.handler(request, deadline)
         finally:
@@ -512,7 +544,8 @@ class ServiceServer:
 
         async def endpoint(request: Request) -> Response:
             t0 = time.perf_counter()
-            ctype = request.headers.get("content-type", "application/json").split(";")[0].strip()
+            header = request.headers.get("content-type", "application/json")
+            ctype = header.split(";")[0].strip().lower()
             accept = request.headers.get("accept", "")
             wants_proto = PROTOBUF in accept or (ctype == PROTOBUF and "json" not in accept)
             code = 200
@@ -531,13 +564,30 @@ class ServiceServer:
                         raise ResourceExhaustedError(
                             "body", f"more than {limit} bytes exceed this server's limit"
                         )
-                if ctype not in ("application/json", PROTOBUF, "") and request.method == "POST":
-                    raise InvalidArgumentError(
-                        "content-type", f"must be application/json or {PROTOBUF}, got {ctype!r}"
+                other = method.body_format(ctype) if request.method == "POST" else None
+                if (
+                    other is None
+                    and ctype not in ("application/json", PROTOBUF, "")
+                    and request.method == "POST"
+                ):
+                    takes = ", ".join(
+                        ["application/json", PROTOBUF]
+                        + [t for f in method.body_formats for t in f.content_types]
                     )
+                    raise InvalidArgumentError(
+                        "content-type", f"must be one of {takes}, got {ctype!r}"
+                    )
+                decode = None
+                if other is not None:
+                    query: dict[str, list[str]] = {}
+                    for key, value in request.query_params.multi_items():
+                        query.setdefault(key, []).append(value)
+                    decode = functools.partial(_decode_other, other, header=header, query=query)
                 json_body = ctype != PROTOBUF
                 auth = request.headers.get("authorization")
-                reply = await run_in_threadpool(self._call, method, body, json_body, deadline, auth)
+                reply = await run_in_threadpool(
+                    self._call, method, body, json_body, deadline, auth, decode
+                )
                 if wants_proto:
                     return Response(reply.SerializeToString(), media_type=PROTOBUF)
                 return Response(
@@ -562,6 +612,14 @@ class ServiceServer:
                 PROTOBUF: {"schema": {"type": "string", "format": "binary"}},
             },
         }
+        parameters: list[dict] = []
+        for f in method.body_formats:
+            body_doc["content"].update(f.openapi_content)
+            parameters += [p for p in f.openapi_parameters if p not in parameters]
+            if f.description:
+                body_doc["description"] = (
+                    body_doc.get("description", "") + "\n\n" + f.description
+                ).strip()
         app.add_api_route(
             method.http_path,
             endpoint,
@@ -570,6 +628,7 @@ class ServiceServer:
             name=f"{self.service.full_name}.{method.name}",
             openapi_extra={
                 **({"requestBody": body_doc} if method.http_method == "POST" else {}),
+                **({"parameters": parameters} if parameters else {}),
                 "responses": {
                     "200": {
                         "description": resp_name,
@@ -587,6 +646,12 @@ class ServiceServer:
                 },
             },
         )
+
+
+def _decode_other(
+    fmt: BodyFormat, body: bytes, header: str, query: Mapping[str, list[str]]
+) -> Message:
+    return fmt.decode(body, header, query)
 
 
 class TokenBucket:
