@@ -11,6 +11,7 @@ from graspd.v1 import detection_pb2
 from services.common.deadline import Deadline
 from services.common.server import Method, ServiceDef
 from services.detection.detector import RESPONSE_BYTES_PER_GRASP, Detector
+from services.detection.http_files import file_body_format
 from services.detection.wire import decode_request, encode_result
 
 FULL_NAME = detection_pb2.DESCRIPTOR.services_by_name["DetectionService"].full_name
@@ -57,6 +58,7 @@ def detection_service(detector: Detector, max_points: int) -> ServiceDef:
                 detect,
                 "/v1/grasps:detect",
                 summary="Detect grasps in one cloud",
+                body_formats=(file_body_format(max_points),),
             ),
             Method(
                 "BatchDetectGrasps",

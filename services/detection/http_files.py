@@ -25,7 +25,6 @@ camera_pose (16 numbers, row-major). An unknown parameter or a bad value is a 40
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 
 import numpy as np
@@ -36,7 +35,7 @@ from graspd.schema.cloud_files import FORMATS, detect_format, is_depth_array, lo
 from graspd.schema.errors import InvalidArgumentError
 from graspd.schema.request_options import OPTIONS, apply_query
 from graspd.v1 import detection_pb2, image_pb2, point_cloud_pb2
-from services.common.server import BodyFormat, ServiceDef
+from services.common.server import BodyFormat
 
 CLOUD_TYPES = {
     "application/x-pcd": "pcd",
@@ -354,14 +353,3 @@ def file_body_format(max_points: int) -> BodyFormat:
         "optional 'request' (JSON options), 'mask' and 'color' parts; the options as query "
         "parameters (their snake_case names). The same size limits apply.",
     )
-
-
-def with_file_bodies(service: ServiceDef, max_points: int) -> ServiceDef:
-    """The service with DetectGrasps taking file bodies (file_body_format)."""
-    methods = [
-        dataclasses.replace(m, body_formats=(file_body_format(max_points),))
-        if m.name == "DetectGrasps"
-        else m
-        for m in service.methods
-    ]
-    return dataclasses.replace(service, methods=methods)

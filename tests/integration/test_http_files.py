@@ -13,8 +13,6 @@ import pytest
 
 from graspd.client import DetectionClient, build_detect_request
 from graspd.schema.cloud_files import read_points
-from services.common.server import ServiceServer
-from services.detection.http_files import with_file_bodies
 from services.detection.settings import DetectionSettings, build_server
 from tests.paths import SCANS
 from tests.scenes import INTRINSICS, TABLE_BOXES, render_depth, table_cameras, table_scene
@@ -33,9 +31,6 @@ def server():
         grpc_port=0, http_port=0, max_points=MAX_POINTS, max_message_bytes=MAX_BODY
     )
     srv = build_server(settings)
-    detect = next(m for m in srv.service.methods if m.name == "DetectGrasps")
-    if not detect.body_formats:  # until the service's definition names them itself
-        srv = ServiceServer(with_file_bodies(srv.service, settings.max_points), settings)
     srv.start(wait_ready=True)
     yield srv
     srv.stop(1.0)
