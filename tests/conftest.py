@@ -45,6 +45,20 @@ def robot_driver():
 
 
 @pytest.fixture(scope="module")
+def detection_server():
+    """The detection service in this process on free loopback ports, for clouds and depth
+    images of up to 400,000 points."""
+    from services.detection.settings import DetectionSettings, build_server
+
+    srv = build_server(DetectionSettings(grpc_port=0, http_port=0, max_points=400_000))
+    try:
+        srv.start(wait_ready=True)
+        yield srv
+    finally:
+        srv.stop(1.0)
+
+
+@pytest.fixture(scope="module")
 def robot_server():
     """The robot service in this process on free loopback ports: (server, core)."""
     core = RobotCore(lease_s=60.0)

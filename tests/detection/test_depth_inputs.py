@@ -11,7 +11,6 @@ from graspd.client import DepthCamera, DetectionClient, GraspdError, build_detec
 from graspd.schema import wire
 from graspd.schema.errors import InvalidArgumentError
 from services.detection.candidates import region_pool
-from services.detection.settings import DetectionSettings, build_server
 from services.detection.tabletop import find_tabletop
 from services.detection.wire import decode_request
 from tests.scenes import (
@@ -33,17 +32,11 @@ def views():
     return [(pose, *render_depth(meshes, pose)) for pose in table_cameras()]
 
 
-@pytest.fixture(scope="module")
-def server():
-    srv = build_server(DetectionSettings(grpc_port=0, http_port=0, max_points=400_000))
-    srv.start(wait_ready=True)
-    yield srv
-    srv.stop(1.0)
-
-
 @pytest.fixture(scope="module", params=["grpc", "http"])
-def client(request, server):
-    address = server.grpc_address if request.param == "grpc" else server.http_url
+def client(request, detection_server):
+    address = (
+        detection_server.grpc_address if request.param == "grpc" else detection_server.http_url
+    )
     with DetectionClient(address) as c:
         yield c
 

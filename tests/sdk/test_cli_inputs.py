@@ -31,16 +31,6 @@ def view():
     return pose, depth, points, which
 
 
-@pytest.fixture(scope="module")
-def server():
-    from services.detection.settings import DetectionSettings, build_server
-
-    srv = build_server(DetectionSettings(grpc_port=0, http_port=0, max_points=400_000))
-    srv.start(wait_ready=True)
-    yield srv
-    srv.stop(1.0)
-
-
 def _camera_frame(pose: np.ndarray, world: np.ndarray) -> np.ndarray:
     inv = np.linalg.inv(pose)
     return world @ inv[:3, :3].T + inv[:3, 3]
@@ -126,7 +116,9 @@ def test_organized_pcd_tabletop_in_process(tmp_path, capsys, view, organized_pcd
 # --- through a server ---------------------------------------------------------------------
 
 
-def test_depth_png_with_a_mask_and_a_camera_pose_over_http(tmp_path, capsys, view, server):
+def test_depth_png_with_a_mask_and_a_camera_pose_over_http(
+    tmp_path, capsys, view, detection_server
+):
     pose, depth, _, which = view
     (tmp_path / "depth.png").write_bytes(_png(np.round(depth * 1000).astype(np.uint16)))
     mask = np.where(which == NAMES.index("cube"), 255, 0).astype(np.uint8)
@@ -136,7 +128,7 @@ def test_depth_png_with_a_mask_and_a_camera_pose_over_http(tmp_path, capsys, vie
         tmp_path, capsys,
         str(tmp_path / "depth.png"), "--intrinsics", *map(str, INTRINSICS),
         "--depth-scale", "0.001", "--camera-pose", str(tmp_path / "pose.txt"),
-        "--mask", str(tmp_path / "mask.png"), "--server", server.http_url,
+        "--mask", str(tmp_path / "mask.png"), "--server", detection_server.http_url,
     )  # fmt: skip
     assert doc["input"] == "depth image"
     assert doc["grasps"]
@@ -145,13 +137,13 @@ def test_depth_png_with_a_mask_and_a_camera_pose_over_http(tmp_path, capsys, vie
     assert _on_box(_samples(doc), "cube").all(), _samples(doc)
 
 
-def test_depth_npy_in_the_cameras_frame_over_grpc(tmp_path, capsys, view, server):
+def test_depth_npy_in_the_cameras_frame_over_grpc(tmp_path, capsys, view, detection_server):
     pose, depth, _, _ = view
     np.save(tmp_path / "depth.npy", depth.astype(np.float32))  # metres
     doc = _detect_json(
         tmp_path, capsys,
         str(tmp_path / "depth.npy"), "--intrinsics", *map(str, INTRINSICS),
-        "--sample-above-plane-m", "0.01", "--server", server.grpc_address,
+        "--sample-above-plane-m", "0.01", "--server", detection_server.grpc_address,
         "--png", str(tmp_path / "grasps.png"),
     )  # fmt: skip
     assert doc["grasps"] and doc["frame_id"] == "depth"
@@ -160,12 +152,15 @@ def test_depth_npy_in_the_cameras_frame_over_grpc(tmp_path, capsys, view, server
     assert (world[:, 2] > 0.009).all(), world
 
 
-def test_a_mask_on_the_organized_pcd_over_grpc(tmp_path, capsys, view, organized_pcd, server):
+def test_a_mask_on_the_organized_pcd_over_grpc(
+    tmp_path, capsys, view, organized_pcd, detection_server
+):
     pose, _, _, which = view
     np.save(tmp_path / "mask.npy", which == NAMES.index("tall_box"))
     doc = _detect_json(
         tmp_path, capsys,
-        str(organized_pcd), "--mask", str(tmp_path / "mask.npy"), "--server", server.grpc_address,
+        str(organized_pcd), "--mask", str(tmp_path / "mask.npy"),
+        "--server", detection_server.grpc_address,
     )  # fmt: skip
     assert doc["grasps"]
     assert _on_box(_world(pose, _samples(doc)), "tall_box").all()
@@ -290,9 +285,9 @@ def test_bad_input_is_named_without_a_server(files, capsys, monkeypatch, argv, m
     ],
 )  # fmt: skip
 def test_bad_input_the_server_refuses_names_the_field(
-    files, capsys, monkeypatch, server, argv, field
+    files, capsys, monkeypatch, detection_server, argv, field
 ):
     monkeypatch.chdir(files)
-    assert main(["detect", *argv, "--server", server.grpc_address]) == 2
+    assert main(["detect", *argv, "--server", detection_server.grpc_address]) == 2
     err = capsys.readouterr().err
     assert f"graspd: error: INVALID_ARGUMENT: {field}" in err and "Traceback" not in err, err

@@ -20,6 +20,7 @@ import numpy as np
 from graspd.grasps import GraspSet
 from graspd.rpc import GraspdError, ServiceClient
 from graspd.schema import wire
+from graspd.schema.request_options import REPRESENTATIONS
 from graspd.v1 import (
     detection_pb2,
     geometry_pb2,
@@ -40,12 +41,6 @@ __all__ = [
     "build_detect_request",
 ]
 
-REPRESENTATIONS = {
-    "15": detection_pb2.IMAGE_REPRESENTATION_CHANNELS_15,
-    "12": detection_pb2.IMAGE_REPRESENTATION_CHANNELS_12,
-    "3": detection_pb2.IMAGE_REPRESENTATION_CHANNELS_3,
-    "kappler": detection_pb2.IMAGE_REPRESENTATION_KAPPLER,
-}
 
 
 def _box(lower: Sequence[float], upper: Sequence[float]) -> geometry_pb2.Box:
