@@ -8,8 +8,10 @@ boxes, a floor and a pillar beyond it) at the given size, as 16-bit millimetres.
 transport-side decode (services/detection/wire.decode_request: checks, PNG decode,
 back-projection, fusion) of one and of two cameras, the tabletop segmentation
 (tabletop.find_tabletop) on the preprocessed cloud, and on table_mug.pcd (a real Kinect scan)
-the whole detection with 300 samples with and without ``tabletop``. Medians over --repeat
-runs, with the machine's CPU and versions: timings compare only on one machine.
+the whole detection with 300 samples with and without ``tabletop``, and how many of the 10
+best grasps lie on the mug with neither option, ``sample_above_plane_m`` or ``tabletop``.
+Medians over --repeat runs, with the machine's CPU and versions: timings compare only on one
+machine.
 """
 
 from __future__ import annotations
@@ -89,6 +91,21 @@ def main(argv: list[str] | None = None) -> int:
     mug_prepared = prepare_cloud(
         decode_request(build_detect_request(mug), 10**7).cloud, CandidateParams()
     )
+    mug_cluster = find_tabletop(
+        mug_prepared.points, mug_prepared.viewpoints, normals=mug_prepared.normals
+    ).clusters[0]
+
+    def top10_on_mug(**options) -> list[int]:
+        """Of the 10 best grasps, how many grew from a sample on the mug (its cluster's bounds,
+        5 mm wider), for seeds 0-2 at 500 samples."""
+        lo, hi = mug_cluster.lower - 0.005, mug_cluster.upper + 0.005
+        out = []
+        for seed in range(3):
+            req = build_detect_request(mug, num_samples=500, seed=seed, **options)
+            s = detector.detect(decode_request(req, 10**7)).grasps.sample_points[:10]
+            out.append(int(np.all((s >= lo) & (s <= hi), axis=1).sum()))
+        return out
+
     result = {
         "image": f"{w} x {h}",
         "png_bytes": len(png),
@@ -116,6 +133,11 @@ def main(argv: list[str] | None = None) -> int:
             "tabletop": table.region_points,
         },
         "table_mug_clusters": [len(c.indices) for c in table.scene.clusters],
+        "table_mug_top10_on_the_mug_seeds_0_2": {
+            "whole cloud": top10_on_mug(),
+            "sample_above_plane_m 0.01": top10_on_mug(sample_above_plane_m=0.01),
+            "tabletop": top10_on_mug(tabletop=True),
+        },
         **benchmark_fields(),
     }
     if args.json:
