@@ -215,6 +215,7 @@ class PlannerCore:
                 for i, p in enumerate(plans)
             ],
             pruned=planning_pb2.PruneCounts(**{k: int(v) for k, v in result.pruned.items()}),
+            reasons=result.reasons.astype(int).tolist(),
             seconds=seconds,
         )
 

@@ -151,3 +151,30 @@ def test_the_lever_arm_weight_over_the_wire(server, scene):
         with pytest.raises(GraspdError) as info:
             client.plan(_request(scene, batch, weight_lever_arm=-1.0))
         assert info.value.field == "params.weight_lever_arm"
+
+
+def test_a_reason_per_grasp_over_both_transports(server, scene):
+    """PlanGraspsResponse.reasons: one per request grasp, the core's PlanResult.reasons, each
+    counted in pruned under its PruneCounts field; planned grasps have none."""
+    from services.planner.planning import COUNTED_AS, PruneReason
+
+    s, batch = scene
+    req = _request(scene, batch, max_plans=1000)
+    same = GraspBatch.from_quaternions(
+        batch.positions, quaternions_from_rotations(batch.rotations), batch.widths, batch.scores
+    )
+    local = plan_grasps(same, s.points, np.array(Q_NOW))
+    for address in (server.grpc_address, server.http_url):
+        with PlannerClient(address) as client:
+            resp = client.plan(req)
+        reasons = np.array(resp.reasons)
+        assert len(reasons) == len(batch)
+        assert np.array_equal(reasons, local.reasons)
+        assert set(reasons[[p.grasp_index for p in resp.plans]]) == {0}
+        for field in ("width", "no_ik", "joint_limits", "collision"):
+            counted = [r for r in PruneReason if COUNTED_AS.get(r) == field]
+            assert np.isin(reasons, counted).sum() == getattr(resp.pruned, field)
+    # The enum's names are the core's.
+    for r in PruneReason:
+        if r != PruneReason.PLANNED:
+            assert planning_pb2.PruneReason.Name(r) == f"PRUNE_REASON_{r.name}"

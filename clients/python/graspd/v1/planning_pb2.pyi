@@ -3,12 +3,36 @@ from graspd.v1 import grasp_pb2 as _grasp_pb2
 from graspd.v1 import joints_pb2 as _joints_pb2
 from graspd.v1 import point_cloud_pb2 as _point_cloud_pb2
 from google.protobuf.internal import containers as _containers
+from google.protobuf.internal import enum_type_wrapper as _enum_type_wrapper
 from google.protobuf import descriptor as _descriptor
 from google.protobuf import message as _message
 from collections.abc import Iterable as _Iterable, Mapping as _Mapping
 from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
 
 DESCRIPTOR: _descriptor.FileDescriptor
+
+class PruneReason(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = ()
+    PRUNE_REASON_UNSPECIFIED: _ClassVar[PruneReason]
+    PRUNE_REASON_WIDTH: _ClassVar[PruneReason]
+    PRUNE_REASON_PAD_SPAN: _ClassVar[PruneReason]
+    PRUNE_REASON_TAPER: _ClassVar[PruneReason]
+    PRUNE_REASON_NO_IK: _ClassVar[PruneReason]
+    PRUNE_REASON_JOINT_LIMITS: _ClassVar[PruneReason]
+    PRUNE_REASON_GRIPPER_COLLISION: _ClassVar[PruneReason]
+    PRUNE_REASON_CLOSING_COLLISION: _ClassVar[PruneReason]
+    PRUNE_REASON_NO_APPROACH: _ClassVar[PruneReason]
+    PRUNE_REASON_ARM_COLLISION: _ClassVar[PruneReason]
+PRUNE_REASON_UNSPECIFIED: PruneReason
+PRUNE_REASON_WIDTH: PruneReason
+PRUNE_REASON_PAD_SPAN: PruneReason
+PRUNE_REASON_TAPER: PruneReason
+PRUNE_REASON_NO_IK: PruneReason
+PRUNE_REASON_JOINT_LIMITS: PruneReason
+PRUNE_REASON_GRIPPER_COLLISION: PruneReason
+PRUNE_REASON_CLOSING_COLLISION: PruneReason
+PRUNE_REASON_NO_APPROACH: PruneReason
+PRUNE_REASON_ARM_COLLISION: PruneReason
 
 class PlannerParams(_message.Message):
     __slots__ = ("joint_limit_margin_rad", "min_width_m", "max_width_m", "pre_grasp_distance_m", "lift_height_m", "max_plans", "averaging_distance_m", "averaging_angle_rad", "weight_height", "weight_width", "weight_verticality", "weight_cspace_distance", "weight_score", "weight_lever_arm")
@@ -105,11 +129,13 @@ class PruneCounts(_message.Message):
     def __init__(self, width: _Optional[int] = ..., no_ik: _Optional[int] = ..., joint_limits: _Optional[int] = ..., collision: _Optional[int] = ...) -> None: ...
 
 class PlanGraspsResponse(_message.Message):
-    __slots__ = ("plans", "pruned", "seconds")
+    __slots__ = ("plans", "pruned", "seconds", "reasons")
     PLANS_FIELD_NUMBER: _ClassVar[int]
     PRUNED_FIELD_NUMBER: _ClassVar[int]
     SECONDS_FIELD_NUMBER: _ClassVar[int]
+    REASONS_FIELD_NUMBER: _ClassVar[int]
     plans: _containers.RepeatedCompositeFieldContainer[GraspPlan]
     pruned: PruneCounts
     seconds: float
-    def __init__(self, plans: _Optional[_Iterable[_Union[GraspPlan, _Mapping]]] = ..., pruned: _Optional[_Union[PruneCounts, _Mapping]] = ..., seconds: _Optional[float] = ...) -> None: ...
+    reasons: _containers.RepeatedScalarFieldContainer[PruneReason]
+    def __init__(self, plans: _Optional[_Iterable[_Union[GraspPlan, _Mapping]]] = ..., pruned: _Optional[_Union[PruneCounts, _Mapping]] = ..., seconds: _Optional[float] = ..., reasons: _Optional[_Iterable[_Union[PruneReason, str]]] = ...) -> None: ...
