@@ -86,6 +86,9 @@ def test_one_short_round_end_to_end(services, tmp_path):
     assert set(rounds[0]["righted"]) <= set(rounds[0]["object_names"])
     assert summary["objects_righted"] == len(rounds[0]["righted"])
     assert 1 <= len(attempts) <= int(ROUND_ATTEMPTS)
+    # The planner's finer reasons add up to its four counts.
+    for a in attempts:
+        assert sum(a["prune_reasons"].values()) == sum(a["pruned"].values()), a
     # The run's manifest: its configuration, machine, versions, commit and detection model.
     manifest = json.loads((tmp_path / "manifest.json").read_text())
     (run,) = manifest["invocations"]

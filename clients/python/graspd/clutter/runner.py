@@ -37,6 +37,17 @@ log = logging.getLogger("graspd.clutter")
 RETRYABLE = ("UNAVAILABLE",)
 
 
+def prune_reason_counts(reasons) -> dict[str, int]:
+    """How many grasps the planner pruned for each of its finer reasons (PruneReason's names,
+    lower case, without the prefix), those it planned left out."""
+    counts: dict[str, int] = {}
+    for r in reasons:
+        if r:
+            name = planning_pb2.PruneReason.Name(r).removeprefix("PRUNE_REASON_").lower()
+            counts[name] = counts.get(name, 0) + 1
+    return dict(sorted(counts.items()))
+
+
 class RoundInterrupted(Exception):
     """The robot lost its scene (it restarted): the round is redone from its start."""
 
@@ -317,6 +328,7 @@ class ClutterRunner:
                 "joint_limits": plans.pruned.joint_limits,
                 "collision": plans.pruned.collision,
             },
+            "prune_reasons": prune_reason_counts(plans.reasons),
             "seconds": secs,
             "_removed": [],
         }
