@@ -22,7 +22,7 @@ from graspd.v1 import image_pb2
 Encoding = image_pb2.Image
 DEFAULT_INTEGER_SCALE = 0.001  # metres per unit: millimetres, what most depth sensors store
 MEDIAN_DEPTH_RANGE_M = (0.1, 10.0)  # a depth scale placing the median outside is refused
-MAX_PNG_PIXELS = 50_000_000  # masks and colour images too: 8K x 6K
+MAX_FILE_PIXELS = 50_000_000  # masks and colour images too: 8K x 6K
 UNIT_QUATERNION_TOLERANCE = 1e-3  # JSON users round; beyond this the pose is not rigid
 
 
@@ -40,12 +40,13 @@ def decode_image(
 ) -> np.ndarray:
     """An (H, W) (or (H, W, 3) for RGB8 / colour PNG) array of an Image message whose kind is
     one of ``allowed`` ("uint8", "uint16", "float32", "rgb8")."""
-    if msg.encoding == Encoding.ENCODING_PNG:
-        arr = _decode_png(msg.data, field, max_pixels)
+    if msg.encoding in (Encoding.ENCODING_PNG, Encoding.ENCODING_TIFF):
+        kind = "PNG" if msg.encoding == Encoding.ENCODING_PNG else "TIFF"
+        arr = _decode_file(msg.data, field, kind, max_pixels)
         if (msg.width or msg.height) and (msg.height, msg.width) != arr.shape[:2]:
             raise InvalidArgumentError(
                 f"{field}.width",
-                f"is {msg.width} x {msg.height} but the PNG is {arr.shape[1]} x {arr.shape[0]}",
+                f"is {msg.width} x {msg.height} but the {kind} is {arr.shape[1]} x {arr.shape[0]}",
             )
     elif msg.encoding in wire.RAW_IMAGE_DTYPES or msg.encoding == Encoding.ENCODING_RGB8:
         if msg.width == 0 or msg.height == 0:
@@ -84,28 +85,36 @@ def _kind(arr: np.ndarray) -> str:
     return {"u1": "uint8", "u2": "uint16", "f4": "float32"}[arr.dtype.str[1:]]
 
 
-def _decode_png(data: bytes, field: str, max_pixels: int | None = None) -> np.ndarray:
+def _decode_file(
+    data: bytes, field: str, kind: str = "PNG", max_pixels: int | None = None
+) -> np.ndarray:
+    """A PNG's or TIFF's pixels: uint16 for 16-bit grey, float32 for float grey (TIFF),
+    uint8 for 8-bit grey, (H, W, 3) uint8 for colour."""
     from PIL import Image, UnidentifiedImageError
 
-    if not data.startswith(wire.PNG_SIGNATURE):
-        raise InvalidArgumentError(f"{field}.data", "is not a PNG file (no PNG signature)")
-    limit = MAX_PNG_PIXELS if max_pixels is None else min(max_pixels, MAX_PNG_PIXELS)
+    signature = data.startswith(wire.PNG_SIGNATURE if kind == "PNG" else wire.TIFF_SIGNATURES)
+    if not signature:
+        raise InvalidArgumentError(f"{field}.data", f"is not a {kind} file (no {kind} signature)")
+    limit = MAX_FILE_PIXELS if max_pixels is None else min(max_pixels, MAX_FILE_PIXELS)
     try:
         with Image.open(io.BytesIO(data)) as im:
             # The header is read first: a small file may claim a huge image.
             w, h = im.size
             if w * h > limit:
                 raise ResourceExhaustedError(
-                    f"{field}.data", f"the PNG is {w} x {h} pixels, more than the {limit} allowed"
+                    f"{field}.data",
+                    f"the {kind} is {w} x {h} pixels, more than the {limit} allowed",
                 )
             im.load()
             mode = im.mode
             if mode in ("I;16", "I;16B", "I;16L"):
                 return np.asarray(im, dtype=np.uint16)
+            if mode == "F":
+                return np.asarray(im, dtype=np.float32)
             if mode == "I":  # Pillow reads some 16-bit greys as 32-bit integers
                 a = np.asarray(im)
                 if a.size and (a.min() < 0 or a.max() > 65535):
-                    raise InvalidArgumentError(f"{field}.data", "PNG values exceed 16 bits")
+                    raise InvalidArgumentError(f"{field}.data", f"{kind} values exceed 16 bits")
                 return a.astype(np.uint16)
             if mode in ("L", "1", "P"):
                 return np.asarray(im.convert("L"), dtype=np.uint8)
@@ -118,8 +127,8 @@ def _decode_png(data: bytes, field: str, max_pixels: int | None = None) -> np.nd
         SyntaxError,
         Image.DecompressionBombError,
     ) as exc:
-        raise InvalidArgumentError(f"{field}.data", f"unreadable PNG: {exc}") from None
-    raise InvalidArgumentError(f"{field}.data", f"PNG mode {mode!r} is not supported")
+        raise InvalidArgumentError(f"{field}.data", f"unreadable {kind}: {exc}") from None
+    raise InvalidArgumentError(f"{field}.data", f"{kind} mode {mode!r} is not supported")
 
 
 def camera_transform(msg, field: str) -> tuple[np.ndarray, np.ndarray]:

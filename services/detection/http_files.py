@@ -45,10 +45,11 @@ CLOUD_TYPES = {
     "application/octet-stream": None,  # ?format= or sniffed
 }
 PNG = "image/png"
+TIFF = "image/tiff"
 MULTIPART = "multipart/form-data"
 # What `curl --data-binary @scan.pcd` sends without -H: sniffed as octet-stream is.
 CURL_DEFAULT = "application/x-www-form-urlencoded"
-CONTENT_TYPES = (*CLOUD_TYPES, PNG, MULTIPART, CURL_DEFAULT)
+CONTENT_TYPES = (*CLOUD_TYPES, PNG, TIFF, MULTIPART, CURL_DEFAULT)
 INTRINSICS = ("fx", "fy", "cx", "cy")
 # Query parameters read here rather than by the option table.
 HTTP_PARAMS = ("format", "viewpoint", *INTRINSICS, "depth_scale", "camera_pose")
@@ -133,9 +134,12 @@ def add_file(
         raise InvalidArgumentError(
             "request", "holds a cloud or depth images already: the file part brings them"
         )
-    if content_type == PNG or (not content_type and data.startswith(wire.PNG_SIGNATURE)):
+    png = content_type == PNG or (not content_type and data.startswith(wire.PNG_SIGNATURE))
+    tiff = content_type == TIFF or (not content_type and data.startswith(wire.TIFF_SIGNATURES))
+    if png or tiff:
         _refuse_unused(query, ("format", "viewpoint"), "does not apply to a depth image")
-        depth = image_pb2.Image(encoding=image_pb2.Image.ENCODING_PNG, data=data)
+        encoding = image_pb2.Image.ENCODING_PNG if png else image_pb2.Image.ENCODING_TIFF
+        depth = image_pb2.Image(encoding=encoding, data=data)
         req.depth_images.append(_depth_image(depth, query, field))
         return
     if content_type in CLOUD_TYPES or content_type in ("", CURL_DEFAULT):
@@ -236,6 +240,8 @@ def decode_file_body(
             part_type = {"npy": "application/x-npy"}.get(guess, part_type)
             if data.startswith(wire.PNG_SIGNATURE):
                 part_type = PNG
+            elif data.startswith(wire.TIFF_SIGNATURES):
+                part_type = TIFF
         add_file(req, data, part_type, query, max_points, "file", filename)
         if "mask" in parts:
             if "mask" in query:
@@ -313,7 +319,7 @@ def openapi_parameters() -> tuple[dict, ...]:
 def file_body_format(max_points: int) -> BodyFormat:
     """The BodyFormat of DetectGrasps: clouds, depth PNGs and multipart bodies."""
     binary = {"schema": {"type": "string", "format": "binary"}}
-    content = {t: binary for t in (*CLOUD_TYPES, PNG)}
+    content = {t: binary for t in (*CLOUD_TYPES, PNG, TIFF)}
     content[MULTIPART] = {
         "schema": {
             "type": "object",

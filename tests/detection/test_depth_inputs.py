@@ -94,6 +94,23 @@ def test_png_depth_decodes_as_the_array(views):
     assert np.array_equal(a, b, equal_nan=True)
 
 
+@pytest.mark.parametrize("kind", ["float32", "uint16"])
+def test_tiff_depth_decodes_as_the_array(views, kind):
+    from io import BytesIO
+
+    from PIL import Image
+
+    depth = views[0][1].astype(np.float32) if kind == "float32" else _mm(views[0][1])
+    buf = BytesIO()
+    Image.fromarray(depth).save(buf, format="TIFF")
+    as_tiff = build_detect_request(None, depth_images=[DepthCamera(buf.getvalue(), INTRINSICS)])
+    assert as_tiff.depth_images[0].depth.encoding == as_tiff.depth_images[0].depth.ENCODING_TIFF
+    as_array = build_detect_request(None, depth_images=[DepthCamera(depth, INTRINSICS)])
+    a = decode_request(as_tiff, 10**6).cloud.points
+    b = decode_request(as_array, 10**6).cloud.points
+    assert np.array_equal(a, b, equal_nan=True)
+
+
 def test_cloud_and_depth_image_fuse_as_two_cameras(views):
     pose, depth, _, _ = views[1]
     cloud = views[0][2].reshape(-1, 3)

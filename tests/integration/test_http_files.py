@@ -305,3 +305,23 @@ def test_the_openapi_document_describes_file_bodies(http):
     # the JSON body is unchanged, and other methods take no files
     batch = doc["paths"]["/v1/grasps:batchDetect"]["post"]["requestBody"]["content"]
     assert set(batch) == {"application/json", "application/x-protobuf"}
+
+
+def test_a_float_tiff_depth_body(http, view):
+    from io import BytesIO
+
+    from PIL import Image
+
+    pose, depth, _, _ = view
+    buf = BytesIO()
+    Image.fromarray(depth.astype(np.float32), mode="F").save(buf, format="TIFF")
+    fx, fy, cx, cy = INTRINSICS
+    params = {
+        "fx": fx, "fy": fy, "cx": cx, "cy": cy,
+        "camera_pose": ",".join(f"{v:.12g}" for v in pose.reshape(-1)),
+        "num_samples": 30, "sample_above_plane_m": 0.01,
+    }  # fmt: skip
+    headers = {"content-type": "image/tiff"}
+    doc = _ok(http.post(PATH, params=params, content=buf.getvalue(), headers=headers))
+    samples = _samples(doc)
+    assert len(samples) and (samples[:, 2] > 0.009).all(), samples

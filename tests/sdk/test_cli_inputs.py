@@ -152,6 +152,21 @@ def test_depth_npy_in_the_cameras_frame_over_grpc(tmp_path, capsys, view, detect
     assert (world[:, 2] > 0.009).all(), world
 
 
+def test_depth_tiff_over_grpc(tmp_path, capsys, view, detection_server):
+    from PIL import Image
+
+    pose, depth, _, _ = view
+    Image.fromarray(depth.astype(np.float32), mode="F").save(tmp_path / "depth.tiff")
+    doc = _detect_json(
+        tmp_path, capsys,
+        str(tmp_path / "depth.tiff"), "--intrinsics", *map(str, INTRINSICS),
+        "--sample-above-plane-m", "0.01", "--server", detection_server.grpc_address,
+        "--png", str(tmp_path / "grasps.png"),
+    )  # fmt: skip
+    assert doc["grasps"] and doc["input"] == "depth image"
+    assert (_world(pose, _samples(doc))[:, 2] > 0.009).all()
+
+
 def test_a_mask_on_the_organized_pcd_over_grpc(
     tmp_path, capsys, view, organized_pcd, detection_server
 ):

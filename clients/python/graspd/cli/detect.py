@@ -43,7 +43,7 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
     det.add_argument(
         SCAN,
         help="a point-cloud file (PCD, PLY, XYZ, NPY (N, 3) or (H, W, 3)) or a depth image "
-        "(PNG, NPY (H, W); with --intrinsics)",
+        "(PNG, float or 16-bit TIFF, NPY (H, W); with --intrinsics)",
     )
     add_viewpoint_argument(det)
     add_depth_arguments(det)
@@ -80,15 +80,38 @@ class ScanInput:
 
 
 def _png_size(data: bytes, label: str) -> tuple[int, int]:
-    """(height, width) from a PNG's IHDR chunk."""
+    """(height, width) from a PNG's IHDR chunk or a TIFF's first image directory."""
+    from graspd.schema.wire import TIFF_SIGNATURES
+
+    if data.startswith(TIFF_SIGNATURES):
+        return _tiff_size(data, label)
     if len(data) < 24 or data[12:16] != b"IHDR":
         raise InvalidArgumentError(label, "is not a PNG file")
     width, height = struct.unpack(">II", data[16:24])
     return height, width
 
 
+def _tiff_size(data: bytes, label: str) -> tuple[int, int]:
+    """(height, width) from a TIFF's first IFD: tags 256 (ImageWidth) and 257 (ImageLength)."""
+    order = "<" if data[:2] == b"II" else ">"
+    try:
+        (ifd,) = struct.unpack(order + "I", data[4:8])
+        (count,) = struct.unpack(order + "H", data[ifd : ifd + 2])
+        size = {}
+        for k in range(count):
+            entry = data[ifd + 2 + 12 * k : ifd + 14 + 12 * k]
+            tag, kind = struct.unpack(order + "HH", entry[:4])
+            if tag in (256, 257):
+                fmt = order + ("H" if kind == 3 else "I")
+                size[tag] = struct.unpack(fmt, entry[8 : 8 + struct.calcsize(fmt)])[0]
+        return size[257], size[256]
+    except (struct.error, KeyError):
+        raise InvalidArgumentError(label, "is a TIFF file with no readable image size") from None
+
+
 def _decode_png(data: bytes, label: str) -> np.ndarray:
-    """A depth PNG's array, for drawing only (the server decodes PNGs; this needs Pillow)."""
+    """A depth PNG's or TIFF's array, for drawing only (the server decodes them; this needs
+    Pillow)."""
     try:
         import io
 
@@ -150,14 +173,14 @@ def build_scan_request(args: argparse.Namespace):
     from graspd.client import DepthCamera, build_detect_request
     from graspd.schema.cloud_files import detect_format, is_depth_array, load_npy, read_cloud
     from graspd.schema.request_options import apply_arguments
-    from graspd.schema.wire import PNG_SIGNATURE, pose_from_matrix
+    from graspd.schema.wire import PNG_SIGNATURE, TIFF_SIGNATURES, pose_from_matrix
 
     path = Path(args.scan)
     if not path.is_file():
         raise InvalidArgumentError(SCAN, f"no such file: {path}")
     data = path.read_bytes()
     depth: np.ndarray | bytes | None = None
-    if data.startswith(PNG_SIGNATURE):
+    if data.startswith(PNG_SIGNATURE) or data.startswith(TIFF_SIGNATURES):
         depth = data
     elif path.suffix.lower() == ".npy":
         array = load_npy(data, SCAN)
@@ -303,7 +326,7 @@ def cmd_detect(args: argparse.Namespace, hooks: dict) -> int:
         try:
             if points is None:  # a depth image, back-projected here only to draw it
                 data = Path(args.scan).read_bytes()
-                if data.startswith(b"\x89PNG"):
+                if not data.startswith(b"\x93NUMPY"):  # a PNG or TIFF
                     depth = _decode_png(data, "--png")
                 else:
                     from graspd.schema.cloud_files import load_npy

@@ -234,6 +234,7 @@ def decode_point_cloud(
 
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+TIFF_SIGNATURES = (b"II*\x00", b"MM\x00*")  # little- and big-endian TIFF
 _IMAGE_ENCODING_OF = {
     np.dtype("u1"): image_pb2.Image.ENCODING_UINT8,
     np.dtype("<u2"): image_pb2.Image.ENCODING_UINT16,
@@ -244,12 +245,15 @@ RAW_IMAGE_DTYPES = {v: k for k, v in _IMAGE_ENCODING_OF.items()}
 
 def encode_image(image: np.ndarray | bytes, field: str = "image") -> image_pb2.Image:
     """An Image message for an (H, W) uint8 / uint16 / float array (float goes as float32), an
-    (H, W, 3) uint8 colour image, a boolean mask (as uint8) or the bytes of a PNG file."""
+    (H, W, 3) uint8 colour image, a boolean mask (as uint8) or the bytes of a PNG or TIFF
+    file (sent as they are; the server decodes them)."""
     if isinstance(image, (bytes, bytearray, memoryview)):
         data = bytes(image)
-        if not data.startswith(PNG_SIGNATURE):
-            raise InvalidArgumentError(field, "bytes given are not a PNG file")
-        return image_pb2.Image(encoding=image_pb2.Image.ENCODING_PNG, data=data)
+        if data.startswith(PNG_SIGNATURE):
+            return image_pb2.Image(encoding=image_pb2.Image.ENCODING_PNG, data=data)
+        if data.startswith(TIFF_SIGNATURES):
+            return image_pb2.Image(encoding=image_pb2.Image.ENCODING_TIFF, data=data)
+        raise InvalidArgumentError(field, "bytes given are neither a PNG nor a TIFF file")
     a = np.asarray(image)
     if a.dtype == bool:
         a = a.astype(np.uint8)

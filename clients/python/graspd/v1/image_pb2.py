@@ -25,7 +25,7 @@ _sym_db = _symbol_database.Default()
 from graspd.v1 import geometry_pb2 as graspd_dot_v1_dot_geometry__pb2
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x15graspd/v1/image.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\"\xec\x01\n\x05Image\x12\r\n\x05width\x18\x01 \x01(\r\x12\x0e\n\x06height\x18\x02 \x01(\r\x12+\n\x08\x65ncoding\x18\x03 \x01(\x0e\x32\x19.graspd.v1.Image.Encoding\x12\x0c\n\x04\x64\x61ta\x18\x04 \x01(\x0c\"\x88\x01\n\x08\x45ncoding\x12\x18\n\x14\x45NCODING_UNSPECIFIED\x10\x00\x12\x12\n\x0e\x45NCODING_UINT8\x10\x01\x12\x13\n\x0f\x45NCODING_UINT16\x10\x02\x12\x14\n\x10\x45NCODING_FLOAT32\x10\x03\x12\x11\n\rENCODING_RGB8\x10\x04\x12\x10\n\x0c\x45NCODING_PNG\x10\x05\"B\n\x10\x43\x61meraIntrinsics\x12\n\n\x02\x66x\x18\x01 \x01(\x01\x12\n\n\x02\x66y\x18\x02 \x01(\x01\x12\n\n\x02\x63x\x18\x03 \x01(\x01\x12\n\n\x02\x63y\x18\x04 \x01(\x01\"\xcf\x01\n\nDepthImage\x12\x1f\n\x05\x64\x65pth\x18\x01 \x01(\x0b\x32\x10.graspd.v1.Image\x12\x18\n\x0b\x64\x65pth_scale\x18\x02 \x01(\x01H\x00\x88\x01\x01\x12/\n\nintrinsics\x18\x03 \x01(\x0b\x32\x1b.graspd.v1.CameraIntrinsics\x12$\n\x0b\x63\x61mera_pose\x18\x04 \x01(\x0b\x32\x0f.graspd.v1.Pose\x12\x1f\n\x05\x63olor\x18\x05 \x01(\x0b\x32\x10.graspd.v1.ImageB\x0e\n\x0c_depth_scaleb\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x15graspd/v1/image.proto\x12\tgraspd.v1\x1a\x18graspd/v1/geometry.proto\"\xff\x01\n\x05Image\x12\r\n\x05width\x18\x01 \x01(\r\x12\x0e\n\x06height\x18\x02 \x01(\r\x12+\n\x08\x65ncoding\x18\x03 \x01(\x0e\x32\x19.graspd.v1.Image.Encoding\x12\x0c\n\x04\x64\x61ta\x18\x04 \x01(\x0c\"\x9b\x01\n\x08\x45ncoding\x12\x18\n\x14\x45NCODING_UNSPECIFIED\x10\x00\x12\x12\n\x0e\x45NCODING_UINT8\x10\x01\x12\x13\n\x0f\x45NCODING_UINT16\x10\x02\x12\x14\n\x10\x45NCODING_FLOAT32\x10\x03\x12\x11\n\rENCODING_RGB8\x10\x04\x12\x10\n\x0c\x45NCODING_PNG\x10\x05\x12\x11\n\rENCODING_TIFF\x10\x06\"B\n\x10\x43\x61meraIntrinsics\x12\n\n\x02\x66x\x18\x01 \x01(\x01\x12\n\n\x02\x66y\x18\x02 \x01(\x01\x12\n\n\x02\x63x\x18\x03 \x01(\x01\x12\n\n\x02\x63y\x18\x04 \x01(\x01\"\xcf\x01\n\nDepthImage\x12\x1f\n\x05\x64\x65pth\x18\x01 \x01(\x0b\x32\x10.graspd.v1.Image\x12\x18\n\x0b\x64\x65pth_scale\x18\x02 \x01(\x01H\x00\x88\x01\x01\x12/\n\nintrinsics\x18\x03 \x01(\x0b\x32\x1b.graspd.v1.CameraIntrinsics\x12$\n\x0b\x63\x61mera_pose\x18\x04 \x01(\x0b\x32\x0f.graspd.v1.Pose\x12\x1f\n\x05\x63olor\x18\x05 \x01(\x0b\x32\x10.graspd.v1.ImageB\x0e\n\x0c_depth_scaleb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
@@ -33,11 +33,11 @@ _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'graspd.v1.image_pb2', _glob
 if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
   _globals['_IMAGE']._serialized_start=63
-  _globals['_IMAGE']._serialized_end=299
+  _globals['_IMAGE']._serialized_end=318
   _globals['_IMAGE_ENCODING']._serialized_start=163
-  _globals['_IMAGE_ENCODING']._serialized_end=299
-  _globals['_CAMERAINTRINSICS']._serialized_start=301
-  _globals['_CAMERAINTRINSICS']._serialized_end=367
-  _globals['_DEPTHIMAGE']._serialized_start=370
-  _globals['_DEPTHIMAGE']._serialized_end=577
+  _globals['_IMAGE_ENCODING']._serialized_end=318
+  _globals['_CAMERAINTRINSICS']._serialized_start=320
+  _globals['_CAMERAINTRINSICS']._serialized_end=386
+  _globals['_DEPTHIMAGE']._serialized_start=389
+  _globals['_DEPTHIMAGE']._serialized_end=596
 # @@protoc_insertion_point(module_scope)

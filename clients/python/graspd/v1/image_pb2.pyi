@@ -17,12 +17,14 @@ class Image(_message.Message):
         ENCODING_FLOAT32: _ClassVar[Image.Encoding]
         ENCODING_RGB8: _ClassVar[Image.Encoding]
         ENCODING_PNG: _ClassVar[Image.Encoding]
+        ENCODING_TIFF: _ClassVar[Image.Encoding]
     ENCODING_UNSPECIFIED: Image.Encoding
     ENCODING_UINT8: Image.Encoding
     ENCODING_UINT16: Image.Encoding
     ENCODING_FLOAT32: Image.Encoding
     ENCODING_RGB8: Image.Encoding
     ENCODING_PNG: Image.Encoding
+    ENCODING_TIFF: Image.Encoding
     WIDTH_FIELD_NUMBER: _ClassVar[int]
     HEIGHT_FIELD_NUMBER: _ClassVar[int]
     ENCODING_FIELD_NUMBER: _ClassVar[int]
