@@ -1,5 +1,5 @@
 """Files straight over HTTP: POST /v1/grasps:detect also takes a point-cloud file or a depth
-PNG as the request body, the options as query parameters, so that
+PNG or TIFF as the request body, the options as query parameters, so that
 
     curl --data-binary @scan.pcd -H 'content-type: application/x-pcd' \\
         'http://127.0.0.1:8051/v1/grasps:detect?num_samples=100&sample_above_plane_m=0.01'
@@ -13,7 +13,8 @@ Bodies (services/common/server.py's BodyFormat; the body size limit applies as t
   application/x-www-form-urlencoded that curl's --data-binary sends without -H): a cloud,
   read by graspd.schema.cloud_files (an organized PCD or (H, W, 3) NPY keeps its size; an
   (H, W) NPY is a depth image and needs fx, fy, cx, cy);
-- image/png: a depth image, with ?fx=&fy=&cx=&cy= and optionally depth_scale and camera_pose;
+- image/png, image/tiff: a depth image, with ?fx=&fy=&cx=&cy= and optionally depth_scale and
+  camera_pose;
 - multipart/form-data: a ``file`` part (as above, its type from the part's content type or
   file name), optionally a ``request`` part (a DetectGraspsRequest in protobuf's JSON mapping
   holding the options), a ``mask`` part (PNG or NPY) and a ``color`` part (PNG).
