@@ -100,11 +100,14 @@ def test_a_second_driver_is_refused(served):
 
 def test_an_idle_session_can_be_taken_over_after_its_lease(served, monkeypatch):
     srv, core = served
-    monkeypatch.setattr(core, "lease_s", 0.5)
+    # A long lease while the first session is held (a reset on a loaded machine may take
+    # longer than a short one), a short one once it is idle.
+    monkeypatch.setattr(core, "lease_s", 60.0)
     with RobotClient(srv.grpc_address) as first, RobotClient(srv.http_url) as second:
         first.reset(seed=1, object_names=[BRICK])
         with pytest.raises(GraspdError):
             second.reset(seed=2, object_names=[BRICK])
+        monkeypatch.setattr(core, "lease_s", 0.5)
         time.sleep(0.6)  # the lease runs out ...
         second.reset(seed=2, object_names=[BRICK])  # ... and another may take over
         with pytest.raises(GraspdError) as info:
