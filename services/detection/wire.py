@@ -138,8 +138,9 @@ class ImageLayout:
 
 
 def _cloud(msg, f: str, max_points: int) -> tuple[ViewCloud, ImageLayout]:
-    """The request's cloud and depth images fused into one ViewCloud: the cloud's points
-    first, then each depth image's pixels row-major, each image one more viewpoint."""
+    """The request's cloud and depth images as one ViewCloud: the cloud's points first (with
+    its viewpoints, the origin when it names none), then each depth image's pixels row-major,
+    each image one more viewpoint."""
     has_cloud = msg.HasField("cloud")
     if not has_cloud and not msg.depth_images:
         raise InvalidArgumentError(f"{f}cloud", "is required (or depth_images)")
@@ -165,21 +166,8 @@ def _cloud(msg, f: str, max_points: int) -> tuple[ViewCloud, ImageLayout]:
         frame_id = msg.cloud.cloud.frame_id or frame_id
         if "image_size" in cols:
             images.append((f"{f}cloud", 0, tuple(int(x) for x in cols["image_size"])))
-        if not msg.depth_images:
-            try:
-                cloud = ViewCloud.create(
-                    cols["points"],
-                    viewpoints=vp,
-                    camera_index=idx,
-                    normals=cols.get("normals"),
-                    frame_id=frame_id,
-                )
-            except InvalidArgumentError as exc:
-                raise _prefixed(
-                    f"{f}cloud", exc, {"points": "cloud.data", "normals": "cloud.data"}
-                ) from exc
-            return cloud, ImageLayout(images, True, 0)
-        if "normals" in cols:
+        normals = cols.get("normals")
+        if normals is not None and msg.depth_images:
             raise InvalidArgumentError(
                 f"{f}cloud.cloud.fields",
                 "normals cannot be combined with depth_images (their points have none): "
@@ -203,14 +191,16 @@ def _cloud(msg, f: str, max_points: int) -> tuple[ViewCloud, ImageLayout]:
         total += len(dp.points)
     try:
         cloud = ViewCloud.create(
-            np.concatenate(points),
+            points[0] if len(points) == 1 else np.concatenate(points),
             viewpoints=np.array(viewpoints),
-            camera_index=np.concatenate(camera_index),
+            camera_index=camera_index[0] if len(points) == 1 else np.concatenate(camera_index),
             normals=normals,
             frame_id=frame_id,
         )
     except InvalidArgumentError as exc:
-        raise _prefixed(f"{f}cloud", exc, {"points": "cloud.data"}) from exc
+        raise _prefixed(
+            f"{f}cloud", exc, {"points": "cloud.data", "normals": "cloud.data"}
+        ) from exc
     return cloud, ImageLayout(images, has_cloud, len(msg.depth_images))
 
 
