@@ -16,11 +16,11 @@ import numpy as np
 
 from graspd.schema import wire
 from graspd.schema.errors import InvalidArgumentError, ResourceExhaustedError
+from graspd.schema.pinhole import DEFAULT_INTEGER_SCALE, camera_points
 from graspd.schema.transforms import rotations_from_quaternions
 from graspd.v1 import image_pb2
 
 Encoding = image_pb2.Image
-DEFAULT_INTEGER_SCALE = 0.001  # metres per unit: millimetres, what most depth sensors store
 MEDIAN_DEPTH_RANGE_M = (0.1, 10.0)  # a depth scale placing the median outside is refused
 MAX_FILE_PIXELS = 50_000_000  # masks and colour images too: 8K x 6K
 UNIT_QUATERNION_TOLERANCE = 1e-3  # JSON users round; beyond this the pose is not rigid
@@ -195,10 +195,7 @@ def depth_points(msg: image_pb2.DepthImage, field: str, max_pixels: int) -> Dept
             f"{lo:g}-{hi:g} m: 16-bit millimetres need 0.001, float metres 1",
         )
     h, w = depth.shape
-    u = np.arange(w, dtype=np.float64)[None, :]
-    v = np.arange(h, dtype=np.float64)[:, None]
-    z = np.where(valid, z, np.nan)
-    cam = np.stack([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z], axis=-1).reshape(-1, 3)
+    cam = camera_points(np.where(valid, z, np.nan), k.fx, k.fy, k.cx, k.cy)
     r, t = camera_transform(msg, field)
     if msg.HasField("color"):
         color = decode_image(msg.color, f"{field}.color", ("rgb8", "uint8"))

@@ -130,14 +130,15 @@ def depth_points(
     camera_pose: np.ndarray | None,
 ) -> np.ndarray:
     """(H*W, 3) points of a depth image (NaN rows where it has no depth), in the pose's frame:
-    the pinhole model the server uses (x = (u - cx) z / fx, y = (v - cy) z / fy)."""
-    fx, fy, cx, cy = intrinsics
+    the pinhole model the server uses (graspd.schema.pinhole)."""
+    from graspd.schema.pinhole import DEFAULT_INTEGER_SCALE, camera_points
+
     d = np.asarray(depth)
-    scale = (1.0 if d.dtype.kind == "f" else 0.001) if depth_scale is None else depth_scale
-    z = d.astype(np.float64) * scale
+    if depth_scale is None:
+        depth_scale = 1.0 if d.dtype.kind == "f" else DEFAULT_INTEGER_SCALE
+    z = d.astype(np.float64) * depth_scale
     z[~np.isfinite(z) | (z <= 0)] = np.nan
-    v, u = np.mgrid[0 : d.shape[0], 0 : d.shape[1]]
-    pts = np.stack([(u - cx) * z / fx, (v - cy) * z / fy, z], axis=2).reshape(-1, 3)
+    pts = camera_points(z, *intrinsics)
     if camera_pose is not None:
         pts = pts @ camera_pose[:3, :3].T + camera_pose[:3, 3]
     return pts
