@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import open3d as o3d
 
+from graspd.schema.transforms import orthonormal_basis_from_axis
+from services.detection.preprocess import voxelize
 from services.detection.support_plane import INLIER_DISTANCE, Plane, fit_support_plane
 
 DEFAULT_HEIGHT_M = 0.01  # points this far above the plane may belong to objects
@@ -57,14 +59,6 @@ class TabletopScene:
         for c in self.clusters:
             out[c.indices] = True
         return out
-
-
-def plane_basis(normal: np.ndarray) -> np.ndarray:
-    """(2, 3): two unit vectors spanning the plane."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(normal, helper)
-    u /= np.linalg.norm(u)
-    return np.stack([u, np.cross(normal, u)])
 
 
 def convex_hull_2d(points: np.ndarray) -> np.ndarray:
@@ -120,14 +114,10 @@ def _clusters(points: np.ndarray) -> np.ndarray:
     """Euclidean cluster label of each point: cells of CLUSTER_CELL closer than
     CLUSTER_DISTANCE join one cluster (DBSCAN with one point per core on the cells' centroids,
     far cheaper than on every 3 mm point)."""
-    keys = np.floor(points / CLUSTER_CELL).astype(np.int64)
-    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    centroids = np.zeros((len(first), 3))
-    np.add.at(centroids, inverse.reshape(-1), points)
-    centroids /= np.bincount(inverse.reshape(-1))[:, None]
+    centroids, _, inverse = voxelize(points, CLUSTER_CELL, [])
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(centroids))
     labels = np.asarray(pcd.cluster_dbscan(CLUSTER_DISTANCE, 1, print_progress=False))
-    return labels[inverse.reshape(-1)]
+    return labels[inverse]
 
 
 def find_tabletop(
@@ -146,7 +136,7 @@ def find_tabletop(
         return TabletopScene(None)
     cut = DEFAULT_HEIGHT_M if height is None else height
     h = plane.height(pts)
-    basis = plane_basis(plane.normal)
+    basis = orthonormal_basis_from_axis(plane.normal)[0][:, :2].T  # two vectors in the plane
     flat = pts @ basis.T
     inliers = np.abs(h) <= INLIER_DISTANCE
     if normals is not None:
