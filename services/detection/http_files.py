@@ -34,7 +34,7 @@ from google.protobuf import json_format
 from graspd.schema import wire
 from graspd.schema.cloud_files import FORMATS, detect_format, is_depth_array, load_npy, read_cloud
 from graspd.schema.errors import InvalidArgumentError
-from graspd.schema.request_options import OPTIONS, apply_query
+from graspd.schema.request_options import OPTIONS, apply_query, mask_from_bytes, parse_floats
 from graspd.v1 import detection_pb2, image_pb2, point_cloud_pb2
 from services.common.server import BodyFormat
 
@@ -74,16 +74,6 @@ def _number(query: Mapping[str, list[str]], name: str) -> float | None:
     return value
 
 
-def _numbers(text: str, count: int, name: str) -> list[float]:
-    try:
-        values = [float(t) for t in text.replace(",", " ").split()]
-    except ValueError:
-        raise InvalidArgumentError(name, f"expected numbers, got {text!r}") from None
-    if len(values) != count:
-        raise InvalidArgumentError(name, f"expected {count} numbers, got {len(values)}")
-    return values
-
-
 def _depth_image(
     depth: image_pb2.Image, query: Mapping[str, list[str]], source: str
 ) -> image_pb2.DepthImage:
@@ -100,7 +90,7 @@ def _depth_image(
         msg.depth_scale = scale
     pose = _last(query, "camera_pose")
     if pose is not None:
-        matrix = np.array(_numbers(pose, 16, "camera_pose")).reshape(4, 4)
+        matrix = np.array(parse_floats(pose, 16, "camera_pose")).reshape(4, 4)
         msg.camera_pose.CopyFrom(wire.pose_from_matrix(matrix, "camera_pose"))
     return msg
 
@@ -110,7 +100,7 @@ def _viewpoints(query: Mapping[str, list[str]]) -> list[point_cloud_pb2.Viewpoin
     for text in query.get("viewpoint", []):
         for one in (t for t in text.split(";") if t.strip()):
             out.append(
-                point_cloud_pb2.Viewpoint(position=wire.vector3(_numbers(one, 3, "viewpoint")))
+                point_cloud_pb2.Viewpoint(position=wire.vector3(parse_floats(one, 3, "viewpoint")))
             )
     return out
 
@@ -200,17 +190,6 @@ def _multipart(body: bytes, header: str) -> list[tuple[str, str, str, bytes]]:
     return parts
 
 
-def _mask_image(data: bytes, filename: str) -> image_pb2.Image:
-    if data.startswith(wire.PNG_SIGNATURE):
-        return wire.encode_image(data, "mask")
-    if data.startswith(b"\x93NUMPY"):
-        array = load_npy(data, "mask")
-        if array.ndim != 2:
-            raise InvalidArgumentError("mask", f"must be an (H, W) array, got {array.shape}")
-        return wire.encode_image(array != 0, "mask")
-    raise InvalidArgumentError("mask", f"{filename or 'the part'}: a mask is a PNG or an NPY")
-
-
 def decode_file_body(
     body: bytes, header: str, query: Mapping[str, list[str]], max_points: int
 ) -> detection_pb2.DetectGraspsRequest:
@@ -247,7 +226,8 @@ def decode_file_body(
         if "mask" in parts:
             if "mask" in query:
                 raise InvalidArgumentError("mask", "give the mask as a part or not at all")
-            req.region.mask.mask.CopyFrom(_mask_image(parts["mask"][2], parts["mask"][0]))
+            mask = mask_from_bytes(parts["mask"][2], "mask", parts["mask"][0])
+            req.region.mask.mask.CopyFrom(wire.encode_image(mask, "mask"))
         if "color" in parts:
             if not len(req.depth_images):
                 raise InvalidArgumentError("color", "applies to a depth image file")

@@ -32,7 +32,10 @@ __all__ = [
     "add_request_arguments",
     "apply_arguments",
     "apply_query",
+    "mask_from_bytes",
     "option",
+    "parse_floats",
+    "read_mask",
     "set_option",
 ]
 
@@ -195,7 +198,8 @@ def option(name: str) -> Option:
 # --- values -------------------------------------------------------------------------------
 
 
-def _floats(text: str, count: int | None, label: str) -> list[float]:
+def parse_floats(text: str, count: int | None, label: str) -> list[float]:
+    """Finite numbers separated by commas or spaces (``count`` of them when given)."""
     parts = [t for t in text.replace(",", " ").split() if t]
     try:
         values = [float(t) for t in parts]
@@ -247,7 +251,7 @@ def _parse(opt: Option, text: str, label: str) -> object:
             return False
         raise InvalidArgumentError(label, f"must be true or false, got {text!r}")
     if kind == "box":
-        return _floats(text, 6, label)
+        return parse_floats(text, 6, label)
     if kind == "indices":
         if text.startswith("@"):
             raise InvalidArgumentError(label, "@FILE is for the command line; list the indices")
@@ -256,7 +260,7 @@ def _parse(opt: Option, text: str, label: str) -> object:
         rows = [r for r in text.split(";") if r.strip()]
         if not rows:
             raise InvalidArgumentError(label, "is empty")
-        return [_floats(r, 3, label) for r in rows]
+        return [parse_floats(r, 3, label) for r in rows]
     if kind == "representation":
         return text
     raise InvalidArgumentError(
@@ -277,22 +281,26 @@ def _box(values: Sequence[float], label: str) -> geometry_pb2.Box:
 
 
 def read_mask(path: str | Path, label: str = "mask") -> np.ndarray | bytes:
-    """A mask file as build_detect_request takes it: a PNG's bytes (the server decodes them) or
-    an NPY's (H, W) array."""
+    """A mask file as build_detect_request takes it (mask_from_bytes)."""
     p = Path(path)
     if not p.is_file():
         raise InvalidArgumentError(label, f"no such file: {p}")
-    data = p.read_bytes()
+    return mask_from_bytes(p.read_bytes(), label, str(p))
+
+
+def mask_from_bytes(data: bytes, label: str = "mask", name: str = "") -> np.ndarray | bytes:
+    """A mask file's bytes as build_detect_request takes them: a PNG's bytes as they are (the
+    server decodes them) or an NPY's (H, W) array, nonzero where the target is."""
     if data.startswith(wire.PNG_SIGNATURE):
         return data
-    if p.suffix.lower() == ".npy":
+    if data.startswith(b"\x93NUMPY"):
         from graspd.schema.cloud_files import load_npy
 
         a = load_npy(data, label)
         if a.ndim != 2:
             raise InvalidArgumentError(label, f"must be an (H, W) array, got shape {a.shape}")
         return a != 0
-    raise InvalidArgumentError(label, f"{p}: a mask is a PNG or an NPY file")
+    raise InvalidArgumentError(label, f"{name or 'the file'}: a mask is a PNG or an NPY file")
 
 
 def set_option(
