@@ -132,20 +132,6 @@ def draw_samples(pool: np.ndarray, num_samples: int, seed: int) -> np.ndarray:
     return pool
 
 
-def region_samples(
-    prepared: PreparedCloud,
-    region: GraspRegion | None,
-    num_samples: int,
-    seed: int,
-    above_plane: float | None = None,
-    tabletop: bool = False,
-) -> np.ndarray:
-    """Draw up to ``num_samples`` sample positions uniformly at random from C_G (region_pool
-    says which); positions given as sample_points are used as given."""
-    pool = region_pool(prepared, region, seed, above_plane, tabletop).points
-    return draw_samples(pool, num_samples, seed)
-
-
 @dataclass(frozen=True)
 class SearchInputs:
     """What the hand search runs on: the prepared cloud, its neighbour index and the samples'

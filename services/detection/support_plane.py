@@ -66,13 +66,3 @@ def fit_support_plane(points: np.ndarray, viewpoints: np.ndarray, seed: int = 0)
     offset = float(normal @ centre)
     fraction = float((np.abs(pts @ normal - offset) <= INLIER_DISTANCE).mean())
     return Plane(normal=normal, offset=offset, inlier_fraction=fraction)
-
-
-def above_support_plane(
-    points: np.ndarray, viewpoints: np.ndarray, height: float, seed: int = 0
-) -> np.ndarray:
-    """Which points lie more than ``height`` above the support plane (all, when none fits)."""
-    plane = fit_support_plane(points, viewpoints, seed)
-    if plane is None:
-        return np.ones(len(points), dtype=bool)
-    return plane.height(np.asarray(points, dtype=np.float64)) > height

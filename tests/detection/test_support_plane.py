@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from graspd.schema.errors import InvalidArgumentError
-from services.detection.candidates import region_samples, sample_grasp_candidates
+from services.detection.candidates import draw_samples, region_pool, sample_grasp_candidates
+from services.detection.cloud import ViewCloud
 from services.detection.params import CandidateParams
 from services.detection.preprocess import prepare_cloud
-from services.detection.support_plane import above_support_plane, fit_support_plane
+from services.detection.support_plane import fit_support_plane
 from tests.scenes import floor_scene
 
 
@@ -29,7 +30,7 @@ def test_normal_points_to_the_viewpoints_side():
 
 def test_points_above_are_the_objects():
     cloud, normal = floor_scene(20.0)
-    above = above_support_plane(cloud.points, cloud.viewpoints, 0.01, seed=1)
+    above = fit_support_plane(cloud.points, cloud.viewpoints, seed=1).height(cloud.points) > 0.01
     true_height = cloud.points @ normal
     assert not above[true_height < 0.005].any()
     assert above[true_height > 0.015].all()
@@ -39,15 +40,17 @@ def test_degenerate_inputs():
     assert fit_support_plane(np.zeros((2, 3)), np.ones((1, 3))) is None
     same = np.tile([[0.1, 0.2, 0.3]], (50, 1))
     assert fit_support_plane(same, np.ones((1, 3))) is None
-    assert above_support_plane(same, np.ones((1, 3)), 0.01).all()
+    # Where no plane fits, sampling above the plane samples everywhere.
+    prepared = prepare_cloud(ViewCloud.create(same), CandidateParams(), {})
+    assert len(region_pool(prepared, None, 0, above_plane=0.01).points) == len(prepared.points)
 
 
 def test_samples_skip_the_floor():
     cloud, normal = floor_scene()
     params = CandidateParams(num_samples=300, seed=2)
     prepared = prepare_cloud(cloud, params, {})
-    everywhere = region_samples(prepared, None, 300, 2)
-    above = region_samples(prepared, None, 300, 2, above_plane=0.01)
+    everywhere = draw_samples(region_pool(prepared, None, 2).points, 300, 2)
+    above = draw_samples(region_pool(prepared, None, 2, above_plane=0.01).points, 300, 2)
     assert (everywhere @ normal < 0.005).mean() > 0.3
     assert len(above) == 300
     assert (above @ normal > 0.01).all()
