@@ -42,7 +42,6 @@ __all__ = [
 ]
 
 
-
 def _box(lower: Sequence[float], upper: Sequence[float]) -> geometry_pb2.Box:
     return geometry_pb2.Box(min_corner_m=wire.vector3(lower), max_corner_m=wire.vector3(upper))
 
