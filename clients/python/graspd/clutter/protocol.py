@@ -131,6 +131,9 @@ class ClutterConfig:
     timeout_s: float = 120.0
     retry_for_s: float = 180.0  # how long a service may be unavailable before the run fails
     round_retries: int = 3
+    # Keep each attempt's scene (the cloud, the detected grasps, the planner's verdict on each
+    # and the one executed) in OUT/scenes/, for `graspd view OUT`; it changes no result.
+    record_scenes: bool = False
 
     def __post_init__(self) -> None:
         if self.above_plane not in ABOVE_PLANE_MODES:

@@ -4,8 +4,9 @@ were made (manifest.json: the configuration, the commit, the machine, the detect
 A run resumes into its folder only with the settings it was started with: a different seed,
 scenario, sample count or detection model would mix two experiments in one set of records, so
 it is refused, naming the first setting that differs. The settings in ``RESUMABLE`` may change:
-where the services listen, how long to wait for them, and how many rounds to play. A folder
-from before manifests is legacy: ``graspd bench summarize`` reads it; nothing resumes into it.
+where the services listen, how long to wait for them, how many rounds to play, and whether the
+attempts' scenes are kept. A folder from before manifests is legacy: ``graspd bench summarize``
+reads it; nothing resumes into it.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ RESUMABLE = frozenset(
         "timeout_s",
         "retry_for_s",
         "round_retries",
+        "record_scenes",
     }
 )
 _SHA = re.compile(r"sha256:([0-9a-f]+)")

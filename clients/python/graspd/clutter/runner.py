@@ -8,6 +8,7 @@ import logging
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,6 +32,9 @@ from graspd.clutter.records import (
 from graspd.clutter.summary import summarize
 from graspd.schema.files import write_atomic
 from graspd.v1 import detection_pb2, planning_pb2, robot_pb2
+
+if TYPE_CHECKING:
+    from graspd.viewer.scene import Scene
 
 log = logging.getLogger("graspd.clutter")
 
@@ -58,12 +62,17 @@ class ClutterRunner:
         config: ClutterConfig,
         report: Callable[[str], None] | None = None,
         on_round: Callable[[dict], None] | None = None,
+        on_scene: Callable[[str, Scene], None] | None = None,
     ) -> None:
         """``report`` receives one line per attempt, retry and redone round (default: the
-        log), ``on_round`` each finished round's line; the CLI shows them on standard error."""
+        log), ``on_round`` each finished round's line; the CLI shows them on standard error.
+        ``on_scene`` receives each attempt's scene (graspd.viewer.scene.Scene) with its label,
+        as ``--record-scenes`` keeps it (``graspd bench clutter --view`` shows them live); no
+        scene is built unless one of them asks for it."""
         self.config = config
         self.report = report or log.info
         self.on_round = on_round
+        self.on_scene = on_scene
         self.out = Path(config.out)
         self.results_path = self.out / "results.jsonl"
         c = config
@@ -196,6 +205,13 @@ class ClutterRunner:
             robot_state_lost_ok=True,
         )
         write_atomic(self.session_path, json.dumps({"session_id": reset.session_id}))
+        if c.record_scenes:
+            # A redone round (or one a killed runner left) starts its scenes afresh: none of
+            # its earlier attempts' may outlast it.
+            from graspd.viewer.scene import scene_path
+
+            for old in scene_path(self.out, index, 0).parent.glob(f"round{index:03d}_*.npz"):
+                old.unlink(missing_ok=True)
         objects = {o.id: o.name for o in reset.objects}
         attempts: list[dict] = []
         removed: set[int] = set()
@@ -341,6 +357,7 @@ class ClutterRunner:
                 grasp=None,
                 utility=None,
             )
+            self._scene(rec, cap, req, det, plans, -1)
             return rec, (None, "no_feasible_plan")
         pick = first_untried(plans.plans, failed or [], c.avoid_failed_m, c.avoid_failed_rad)
         best = plans.plans[pick]
@@ -368,6 +385,32 @@ class ClutterRunner:
             simulated_seconds=out.simulated_seconds,
             _removed=list(out.removed_object_ids),
         )
+        self._scene(rec, cap, req, det, plans, best.grasp_index)
         # The object a failure happened on: the one held or touched, else the one hit.
         hit = out.collided_with if out.collided_with.startswith("object ") else None
         return rec, (out.object_name or hit, cause)
+
+    def _scene(self, rec: dict, cap, req, det, plans, chosen: int) -> None:
+        """The attempt's scene, kept (--record-scenes) and handed to ``on_scene``; nothing is
+        built when neither asks for it."""
+        if not (self.config.record_scenes or self.on_scene is not None):
+            return
+        from graspd.grasps import GraspSet
+        from graspd.schema import wire
+        from graspd.viewer.runs import attempt_label, attempt_title
+        from graspd.viewer.scene import Scene, scene_path
+
+        cloud = cap.cloud.cloud
+        info = json.loads(json.dumps({k: v for k, v in rec.items() if not k.startswith("_")}))
+        scene = Scene(
+            points=wire.decode_point_cloud(cloud, field="capture.cloud")["points"],
+            grasps=GraspSet.from_proto(det.grasps, cloud.frame_id),
+            viewpoints=wire.vectors_from(v.position for v in cap.cloud.viewpoints),
+            title=attempt_title(info),
+            info=info,
+        )
+        scene.with_hand(req.hand).with_plans(plans, chosen=chosen)
+        if self.config.record_scenes:
+            scene.save(scene_path(self.out, rec["round"], rec["attempt"]))
+        if self.on_scene is not None:
+            self.on_scene(attempt_label(info), scene)
