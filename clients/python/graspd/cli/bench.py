@@ -39,6 +39,20 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         action="store_true",
         help="start local detection, planner and robot services for this run (logs in OUT/logs)",
     )
+    clutter.add_argument(
+        "--record-scenes",
+        action="store_true",
+        help="keep each attempt's scene (cloud, grasps, plans, outcome) in OUT/scenes/, for "
+        "`graspd view OUT`",
+    )
+    clutter.add_argument(
+        "--view",
+        action="store_true",
+        help="show the scenes in the browser as the run goes (a viewer on 127.0.0.1)",
+    )
+    clutter.add_argument(
+        "--view-port", type=int, default=8090, help="the --view viewer's port (0: any free one)"
+    )
     add_json_argument(clutter, "the summary")
     clutter.set_defaults(fn=cmd_bench_clutter)
 
@@ -133,6 +147,7 @@ def clutter_config(args: argparse.Namespace, **addresses: str):
         max_attempts=args.max_attempts,
         keep_poured_poses=args.keep_poured_poses,
         same_failure_in_a_row=args.same_failure_in_a_row,
+        record_scenes=getattr(args, "record_scenes", False),
         **addresses,
     )
 
@@ -160,11 +175,13 @@ def print_summary(summary: dict) -> None:
             print(f"  turned over after the pour (paper, section V-A): {s['objects_righted']}")
 
 
-def run_clutter(config, progress: Progress):
+def run_clutter(config, progress: Progress, on_scene=None):
     """Play the configured rounds, reporting on standard error; the summary."""
     from graspd.clutter import ClutterRunner
 
-    runner = ClutterRunner(config, report=progress.say, on_round=lambda line: progress.step())
+    runner = ClutterRunner(
+        config, report=progress.say, on_round=lambda line: progress.step(), on_scene=on_scene
+    )
     try:
         return runner.run(), runner
     finally:
@@ -181,6 +198,7 @@ def cmd_bench_clutter(args: argparse.Namespace) -> int:
     # looked for or started.
     check_resumable(out, config_record(clutter_config(args)))
     with ExitStack() as stack:
+        viewer = start_viewer(stack, args) if args.view else None
         if args.start_services:
             note(f"starting the detection, planner and robot services (logs in {out / 'logs'})")
             addresses = start_local_services(stack, out / "logs")
@@ -192,7 +210,11 @@ def cmd_bench_clutter(args: argparse.Namespace) -> int:
         config = clutter_config(
             args, **addresses, robot_token=os.environ.get("GRASPD_ROBOT_TOKEN") or None
         )
-        summary, _ = run_clutter(config, Progress(args.rounds, f"{args.scenario} rounds"))
+        summary, _ = run_clutter(
+            config,
+            Progress(args.rounds, f"{args.scenario} rounds"),
+            on_scene=None if viewer is None else viewer.add,
+        )
     chart = write_chart(summary, out / "summary.png", summary_png)
     if args.json:
         emit_json(args.json, summary.get(args.scenario, {}))
@@ -200,6 +222,27 @@ def cmd_bench_clutter(args: argparse.Namespace) -> int:
         print_summary(summary)
         print(f"results: {out / 'results.jsonl'}" + (f", chart: {chart}" if chart else ""))
     return 0
+
+
+def start_viewer(stack: ExitStack, args: argparse.Namespace):
+    """The --view viewer, on 127.0.0.1, closed with ``stack``; its address on standard error."""
+    from graspd.viewer.server import ViewerServer
+
+    try:
+        viewer = ViewerServer(
+            "127.0.0.1",
+            args.view_port,
+            title=f"graspd bench clutter: {args.scenario}, {args.out}",
+            live=True,  # the page follows the attempts as they come
+        )
+    except InvalidArgumentError as exc:
+        # the server names its own option (--port): here it is --view-port
+        problem = exc.problem.replace("--port", "--view-port")
+        raise InvalidArgumentError("--view-port", problem) from None
+    stack.callback(viewer.close)
+    viewer.start()
+    note(f"viewer: {viewer.url}")
+    return viewer
 
 
 def write_chart(summary: dict, path: Path, draw) -> Path | None:
