@@ -16,6 +16,8 @@ import pytest
 
 from graspd.clutter import read_results
 from graspd.processes import service_process
+from graspd.viewer.runs import recorded_scenes
+from graspd.viewer.scene import Scene, scene_path
 
 pytestmark = pytest.mark.processes
 
@@ -69,7 +71,12 @@ def _bench(services, out, rounds, scenario="passive"):
 
 
 def test_one_short_round_end_to_end(services, tmp_path):
-    out = subprocess.run(_bench(services, tmp_path, 1), capture_output=True, text=True, timeout=600)
+    out = subprocess.run(
+        [*_bench(services, tmp_path, 1), "--record-scenes"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     # --json alone: standard output is one JSON document (progress went to standard error),
     # so `graspd bench clutter ... --json | python -m json.tool` works.
@@ -132,6 +139,28 @@ def test_one_short_round_end_to_end(services, tmp_path):
         "failures",
     }
     assert (tmp_path / "summary.png").read_bytes()[:4] == b"\x89PNG"
+    # --record-scenes: each attempt's scene beside results.jsonl, what the viewer replays
+    for a in attempts:
+        path = scene_path(tmp_path, a["round"], a["attempt"])
+        scene = Scene.from_npz(path)
+        assert len(scene.grasps) == a["grasps_detected"], a
+        assert scene.info["outcome"] == a["outcome"] and not any(
+            k.startswith("_") for k in scene.info
+        )
+        assert len(scene.reasons) == len(scene.grasps)
+        assert scene.reasons.count("planned") == a["plans"]
+        assert len(scene.points) > 1000 and len(scene.viewpoints) >= 1
+        assert scene.title.startswith(f"passive round 0 attempt {a['attempt']}: {a['outcome']}")
+        if a["outcome"] == "no_feasible_plan":
+            assert scene.chosen == -1
+        else:
+            assert 0 <= scene.chosen < len(scene.grasps)
+            assert scene.reasons[scene.chosen] == "planned"
+        print(f"scene {path.name}: {path.stat().st_size} bytes, {len(scene.points)} points")
+    listed = recorded_scenes(tmp_path)
+    assert [label for label, _ in listed] == [
+        f"passive r0 a{a['attempt']} {a['outcome']}" for a in attempts
+    ]
     # Resuming into this folder with another seed would mix two runs: refused, naming it,
     # before any round is played.
     other = _bench(services, tmp_path, 1)
