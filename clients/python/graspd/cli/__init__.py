@@ -5,6 +5,7 @@ graspd bench clutter                the paper's clutter-removal protocol against
 graspd bench summarize DIR...       recorded runs (different seeds) pooled, with 95% intervals
 graspd bench compare A B            two recorded runs on the same seeds, paired difference
 graspd demo                         start the three services, clear one tray (active), stop
+graspd view SCAN|RUN_DIR            the grasps (and their plans) in 3D in a browser, or --html
 
 With graspd's services installed (pip install ./clients/python '.[detection]' and so on, from
 the repository root) it also runs in this process: candidates, demo-scan, detect without
@@ -19,7 +20,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from graspd.cli import bench, demo, detect
+from graspd.cli import bench, demo, detect, view
 from graspd.cli.plugins import register_plugins
 from graspd.schema.errors import InvalidArgumentError
 
@@ -30,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True)
     hooks: dict = {}
-    for group in (detect, bench, demo):
+    for group in (detect, bench, demo, view):
         group.register(sub, hooks)
     register_plugins(sub, hooks)
     return p

@@ -67,6 +67,7 @@ class ScanInput:
     num_points: int  # points (or pixels) the request carries
     image_size: tuple[int, int] | None = None
     camera_pose: np.ndarray | None = None  # a depth image's T_frame_camera
+    colors: np.ndarray | None = None  # a cloud file's per-point colours, rows as in points
 
     def describe(self) -> str:
         if self.kind == "depth image":
@@ -200,7 +201,9 @@ def build_scan_request(args: argparse.Namespace):
             )
         viewpoints = np.array(args.viewpoint) if args.viewpoint else None
         req = build_detect_request(cloud.request_points(), viewpoints, frame_id=frame_id)
-        scan = ScanInput(kind, cloud.points, viewpoints, len(cloud.points), cloud.image_size)
+        scan = ScanInput(
+            kind, cloud.points, viewpoints, len(cloud.points), cloud.image_size, colors=cloud.colors
+        )
     else:
         if args.intrinsics is None:
             raise InvalidArgumentError(
@@ -230,10 +233,15 @@ def build_scan_request(args: argparse.Namespace):
 def detect_scan(args: argparse.Namespace, hooks: dict):
     """(ScanInput, GraspSet, DetectGraspsResponse) of SCAN, from the server or in this
     process."""
+    req, scan = build_scan_request(args)
+    return scan, *run_detection(req, scan, args, hooks)
+
+
+def run_detection(req, scan: ScanInput, args: argparse.Namespace, hooks: dict):
+    """(GraspSet, DetectGraspsResponse) of a built request, from --server or in this process."""
     from graspd.client import DetectionClient
     from graspd.grasps import GraspSet
 
-    req, scan = build_scan_request(args)
     if args.server:
         with DetectionClient(args.server) as client:
             resp = client.detect_request(req, timeout_s=args.timeout)
@@ -245,7 +253,7 @@ def detect_scan(args: argparse.Namespace, hooks: dict):
                 f"detection service's code: pass --server HOST:PORT, or {install_hint('detection')}"
             )
         resp = local(req, args, scan.num_points)
-    return scan, GraspSet.from_response(resp), resp
+    return GraspSet.from_response(resp), resp
 
 
 def tabletop_json(resp) -> dict | None:
@@ -273,6 +281,21 @@ def tabletop_json(resp) -> dict | None:
             for c in t.clusters
         ],
     }
+
+
+def scan_points(args: argparse.Namespace, scan: ScanInput, label: str) -> np.ndarray:
+    """SCAN's points in the request's frame (NaN rows kept): a depth image is back-projected
+    here, as the server does, only to be drawn."""
+    if scan.points is not None:
+        return scan.points
+    data = Path(args.scan).read_bytes()
+    if not data.startswith(b"\x93NUMPY"):  # a PNG or TIFF
+        depth = _decode_png(data, label)
+    else:
+        from graspd.schema.cloud_files import load_npy
+
+        depth = load_npy(data, SCAN)
+    return depth_points(depth, tuple(args.intrinsics), args.depth_scale, scan.camera_pose)
 
 
 def cmd_detect(args: argparse.Namespace, hooks: dict) -> int:
@@ -323,19 +346,8 @@ def cmd_detect(args: argparse.Namespace, hooks: dict) -> int:
     if args.png:
         from graspd.render import render_grasps_png
 
-        points = scan.points
         try:
-            if points is None:  # a depth image, back-projected here only to draw it
-                data = Path(args.scan).read_bytes()
-                if not data.startswith(b"\x93NUMPY"):  # a PNG or TIFF
-                    depth = _decode_png(data, "--png")
-                else:
-                    from graspd.schema.cloud_files import load_npy
-
-                    depth = load_npy(data, SCAN)
-                points = depth_points(
-                    depth, tuple(args.intrinsics), args.depth_scale, scan.camera_pose
-                )
+            points = scan_points(args, scan, "--png")
         except InvalidArgumentError as exc:
             print(f"graspd: error: {exc}", file=sys.stderr)
             return 2
