@@ -15,6 +15,7 @@ demo: $(STAMP)
 	$(VENV)/bin/graspd demo
 
 test: $(STAMP)
+	@bash scripts/system-deps.sh --browser
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/python -m pytest -q
 

@@ -8,6 +8,7 @@ import io
 import json
 import os
 import shutil
+import time
 import urllib.request
 from pathlib import Path
 
@@ -283,3 +284,39 @@ def test_an_exported_page_opens_from_the_disk_with_no_server(browser, detection_
     assert "4,467 points" in status and "50 of" in status, status
     counts = colour_counts(_pixels(browser))
     assert counts["warm"] > 300 and counts["green"] > 300 and counts["cloud"] > 2000, counts
+
+
+def _small_scene(title: str, n: int) -> object:
+    from graspd.grasps import GraspSet
+    from graspd.schema.cloud_files import read_cloud
+    from graspd.viewer.scene import Scene
+
+    grasps = GraspSet(
+        positions=np.tile([0.0, -0.06, 0.0], (n, 1)),
+        quaternions=np.tile([0.0, 0.0, 0.7071068, 0.7071068], (n, 1)),
+        widths_m=np.full(n, 0.05),
+        scores=np.linspace(0.9, 0.5, n),
+        sample_points=np.zeros((n, 3)),
+    )
+    return Scene(points=read_cloud(KRYLON).points, grasps=grasps, title=title)
+
+
+def test_a_live_page_follows_the_scenes_as_they_come_and_needs_the_token(browser):
+    from graspd.viewer.server import ViewerServer
+
+    with ViewerServer(port=0, token="s3cret", live=True).start() as viewer:
+        viewer.add("attempt 0", _small_scene("attempt 0", 2))
+        browser.get(viewer.url)
+        wait_ready(browser)
+        assert browser.execute_script("return window.graspdViewer.sceneIndex") == 0
+        viewer.add("attempt 1", _small_scene("attempt 1", 3))  # the run goes on
+        for _ in range(100):
+            if browser.execute_script("return window.graspdViewer.sceneIndex") == 1:
+                break
+            time.sleep(0.1)
+        assert browser.execute_script("return window.graspdViewer.sceneIndex") == 1
+        assert "3 of 3 grasps shown" in browser.find_element("id", "status").text
+        # the same address without the token gets nothing but the refusal
+        browser.get(viewer.url.split("?")[0])
+        body = browser.find_element("tag name", "body").text
+        assert "needs its token" in body and "graspdViewer" not in browser.page_source, body

@@ -580,6 +580,9 @@
     const got = embeddedData ? Promise.resolve(embeddedData.scenes[index].scene) : api(`/api/scenes/${index}`);
     return got.then((scene) => {
       setScene(scene);
+      draw();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
+      state.readyMs = performance.now();
       state.ready = true;
     }).catch((e) => fail(`scene ${index}: ${e.message}`));
   }
@@ -624,6 +627,20 @@
     get camera() { return JSON.parse(JSON.stringify(state.camera)); },
     load,
     select,
+    // When the first scene was drawn (ms since the page began to load).
+    get readyMs() { return state.readyMs; },
+    // The median time of n redraws (ms): what turning the view costs per frame.
+    timeDraw(n) {
+      const times = [];
+      const pixel = new Uint8Array(4);
+      for (let i = 0; i < n; i++) {
+        const t = performance.now();
+        draw();
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel); // waits for the frame
+        times.push(performance.now() - t);
+      }
+      return times.sort((a, b) => a - b)[Math.floor(n / 2)];
+    },
     // Where on the page (CSS pixels) the middle of grasp j's base is drawn.
     screenPosition(j) {
       const { mvp } = matrices(), { p, cols } = graspFrame(state.scene, j);
