@@ -110,11 +110,12 @@ def test_page_draws_the_cloud_and_the_grasps_in_their_colours(
     assert none["warm"] + none["green"] < 0.02 * (counts["warm"] + counts["green"]), none
     assert none["cloud"] >= counts["cloud"]  # the grasps no longer hide parts of the cloud
     target = os.environ.get(SCREENSHOT_ENV)
-    if target:
-        browser.execute_script(
-            "const t = document.getElementById('top'); t.value = 50;"
-            "t.dispatchEvent(new Event('input'));"
-        )
+    if target:  # docs/viewer.md's picture: the best 12, the best one clicked
+        slider = browser.find_element("id", "top")
+        slider.send_keys(*[Keys.ARROW_RIGHT] * 12)
+        best = int(np.argmax(scene["grasps"]["score"]))
+        click_at(browser, *browser.execute_script(f"return graspdViewer.screenPosition({best})"))
+        assert browser.execute_script("return window.graspdViewer.selected") == best
         Path(ROOT / target).write_bytes(browser.get_screenshot_as_png())
 
 
