@@ -172,6 +172,22 @@ def test_the_server_shows_scenes_as_they_are_added(viewer):
     assert status == 404 and "error" in json.loads(body)
 
 
+def test_a_long_live_run_holds_only_the_last_scenes(viewer):
+    server = viewer(live=True, max_held=2)
+    loads = []
+    server.add("recorded", lambda: loads.append(1) or _scene(n_points=10))  # a file: kept
+    for i in range(4):
+        server.add(f"attempt {i}", _scene(n_points=20 + i))
+    held = [e for _, e in server._entries if isinstance(e, Scene)]
+    assert len(held) == 2 and len(server) == 5
+    status, body = _get(_base(server) + "/api/scenes/1")
+    assert status == 410 and "--record-scenes" in json.loads(body)["error"]
+    assert json.loads(_get(_base(server) + "/api/scenes/4")[1])["point_count"] == 23
+    assert _get(_base(server) + "/api/scenes/0")[0] == 200 and loads == [1]
+    listing = json.loads(_get(_base(server) + "/api/scenes")[1])
+    assert listing["live"] and [s["label"] for s in listing["scenes"]][1] == "attempt 0"
+
+
 def test_a_viewer_with_a_token_refuses_requests_without_it(viewer):
     server = viewer(token="s3cret")
     server.add("one", _scene())

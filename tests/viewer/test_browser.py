@@ -249,6 +249,26 @@ def test_a_recorded_run_is_stepped_through_attempt_by_attempt(browser, graspd_vi
     assert browser.find_element(By.ID, "color-by").get_attribute("value") == "plan"
 
 
+def test_a_recorded_round_exports_as_one_page(browser, tmp_path):
+    import subprocess
+    import sys
+
+    from selenium.webdriver.common.by import By
+
+    _recorded_run(tmp_path)
+    out = tmp_path / "round0.html"
+    args = [sys.executable, "-m", "graspd.cli", "view", str(tmp_path), "--html", str(out)]
+    refused = subprocess.run([*args, "--round", "3"], capture_output=True, text=True)
+    assert refused.returncode == 2 and "--round" in refused.stderr and not out.exists()
+    done = subprocess.run([*args, "--round", "0"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    browser.get(out.as_uri())
+    wait_ready(browser)
+    assert len(browser.find_elements(By.CSS_SELECTOR, "#scene option")) == 2
+    browser.find_element(By.ID, "next").click()
+    assert browser.execute_script("return window.graspdViewer.sceneIndex") == 1
+
+
 def test_an_exported_page_opens_from_the_disk_with_no_server(browser, detection_server, tmp_path):
     import subprocess
     import sys

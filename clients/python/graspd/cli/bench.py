@@ -213,7 +213,7 @@ def cmd_bench_clutter(args: argparse.Namespace) -> int:
         summary, _ = run_clutter(
             config,
             Progress(args.rounds, f"{args.scenario} rounds"),
-            on_scene=None if viewer is None else viewer.add,
+            on_scene=None if viewer is None else viewer_feed(viewer, config),
         )
     chart = write_chart(summary, out / "summary.png", summary_png)
     if args.json:
@@ -243,6 +243,21 @@ def start_viewer(stack: ExitStack, args: argparse.Namespace):
     viewer.start()
     note(f"viewer: {viewer.url}")
     return viewer
+
+
+def viewer_feed(viewer, config):
+    """What the runner hands each attempt's scene to: the viewer, which holds the scene itself,
+    or, with --record-scenes, only a loader of the file just written (memory stays flat)."""
+    if not config.record_scenes:
+        return viewer.add
+    from graspd.viewer.scene import Scene, scene_path
+
+    def add(label: str, scene) -> None:
+        info = scene.info
+        path = scene_path(config.out, info["round"], info["attempt"])
+        viewer.add(label, lambda: Scene.from_npz(path, field="scene"))
+
+    return add
 
 
 def write_chart(summary: dict, path: Path, draw) -> Path | None:

@@ -74,6 +74,14 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         help="a secret every request must carry (env GRASPD_VIEWER_TOKEN); needed beyond loopback",
     )
     v.add_argument("--html", metavar="OUT.html", help="write one self-contained page and exit")
+    v.add_argument(
+        "--round",
+        type=int,
+        action="append",
+        metavar="N",
+        help="RUN_DIR: only this round's attempts (repeatable; an exported page holds every "
+        "scene it shows, about 1.7 MB per passive attempt)",
+    )
     add_viewpoint_argument(v)
     add_depth_arguments(v)
     add_backend_arguments(v, "in-process only; a server has its own")
@@ -168,9 +176,11 @@ def _scenes(args: argparse.Namespace, hooks: dict) -> tuple[str, list]:
     if target.is_dir():
         from graspd.viewer.runs import recorded_scenes
 
-        scenes = recorded_scenes(target)
+        scenes = recorded_scenes(target, set(args.round) if args.round else None)
         note(f"{target}: {len(scenes)} recorded attempts")
         return f"clutter run {target.resolve().name}", scenes
+    if args.round:
+        raise InvalidArgumentError("--round", f"applies to a run's folder, and {target} is a file")
     return target.name, [(target.name, scan_scene(args, hooks))]
 
 

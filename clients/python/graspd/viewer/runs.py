@@ -50,10 +50,12 @@ def _recorded_info(path: Path) -> dict | None:
     return info if isinstance(info, dict) else None
 
 
-def recorded_scenes(run_dir: str | Path) -> list[tuple[str, Callable[[], Scene]]]:
-    """(label, loader) of each recorded attempt, in order (scenario, round, attempt); a loader
-    reads its scene file when called (a file that does not load raises InvalidArgumentError
-    naming "run_dir" then)."""
+def recorded_scenes(
+    run_dir: str | Path, rounds: set[int] | None = None
+) -> list[tuple[str, Callable[[], Scene]]]:
+    """(label, loader) of each recorded attempt (of ``rounds`` only, when given), in order
+    (scenario, round, attempt); a loader reads its scene file when called (a file that does not
+    load raises InvalidArgumentError naming "run_dir" then)."""
     from graspd.clutter.records import read_results
 
     run_dir = Path(run_dir)
@@ -92,4 +94,10 @@ def recorded_scenes(run_dir: str | Path) -> list[tuple[str, Callable[[], Scene]]
                 f"{run_dir} was recorded without --record-scenes (no scenes/): rerun with it",
             )
         raise InvalidArgumentError("run_dir", f"{run_dir} holds no recorded attempt yet")
+    if rounds is not None:
+        entries = {k: v for k, v in entries.items() if k[1] in rounds}
+        if not entries:
+            raise InvalidArgumentError(
+                "--round", f"{run_dir} holds no recorded attempt of round(s) {sorted(rounds)}"
+            )
     return [(label, _loader(path)) for _, (label, path) in sorted(entries.items())]

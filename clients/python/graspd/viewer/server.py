@@ -18,6 +18,7 @@ import errno
 import hmac
 import json
 import threading
+from collections import OrderedDict
 from collections.abc import Callable
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -28,6 +29,11 @@ from graspd.viewer.page import page_html
 from graspd.viewer.scene import Scene
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+CACHED_JSON = 4  # scenes whose JSON is kept (a 75,000-point scene's is about 1.7 MB)
+
+
+class SceneGone(LookupError):
+    """A live viewer's scene dropped to bound its memory."""
 
 
 class ViewerServer:
@@ -40,9 +46,13 @@ class ViewerServer:
         token: str | None = None,
         title: str = "",
         live: bool = False,
+        max_held: int = 40,
     ) -> None:
         """``live``: scenes keep coming (a clutter run): the page polls for them and shows each
-        new one while its "follow" box is ticked."""
+        new one while its "follow" box is ticked. Memory stays bounded however long the run:
+        at most ``max_held`` scenes added as objects are kept (older ones are dropped, their
+        labels kept; a scene added as a loader, a recorded file, costs nothing until asked
+        for), and the JSON of the last few scenes asked for."""
         if host not in LOOPBACK and not token:
             raise InvalidArgumentError(
                 "--host",
@@ -53,8 +63,9 @@ class ViewerServer:
         self.title = title
         self.live = live
         self._lock = threading.Lock()
-        self._entries: list[tuple[str, Callable[[], Scene] | Scene]] = []
-        self._cache: dict[int, bytes] = {}
+        self.max_held = max_held
+        self._entries: list[tuple[str, Callable[[], Scene] | Scene | None]] = []
+        self._cache: OrderedDict[int, bytes] = OrderedDict()
         self._thread: threading.Thread | None = None
         try:
             self.httpd = ThreadingHTTPServer((host, port), _handler(self))
@@ -76,6 +87,9 @@ class ViewerServer:
         """Add a scene (or a function that loads it when first asked for); its index."""
         with self._lock:
             self._entries.append((label, scene))
+            held = [i for i, (_, e) in enumerate(self._entries) if isinstance(e, Scene)]
+            for i in held[: max(0, len(held) - self.max_held)]:
+                self._entries[i] = (self._entries[i][0], None)
             return len(self._entries) - 1
 
     def __len__(self) -> int:
@@ -94,12 +108,20 @@ class ViewerServer:
     def scene_json(self, index: int) -> bytes:
         with self._lock:
             if index in self._cache:
+                self._cache.move_to_end(index)
                 return self._cache[index]
             entry = self._entries[index][1]
+        if entry is None:
+            raise SceneGone(
+                f"scene {index} is no longer held (the viewer keeps the last {self.max_held}; "
+                "graspd bench clutter --record-scenes keeps every one)"
+            )
         scene = entry if isinstance(entry, Scene) else entry()
         body = json.dumps(scene.to_json(), separators=(",", ":")).encode()
         with self._lock:
             self._cache[index] = body
+            while len(self._cache) > CACHED_JSON:
+                self._cache.popitem(last=False)
         return body
 
     def start(self) -> ViewerServer:
@@ -172,6 +194,9 @@ def _handler(viewer: ViewerServer) -> type[BaseHTTPRequestHandler]:
                     body = viewer.scene_json(int(tail))
                 except InvalidArgumentError as exc:  # a recorded scene that does not load
                     self._error(HTTPStatus.UNPROCESSABLE_ENTITY, str(exc))
+                    return
+                except SceneGone as exc:
+                    self._error(HTTPStatus.GONE, str(exc))
                     return
                 self._send(HTTPStatus.OK, body, "application/json")
             elif path == "/favicon.ico":
