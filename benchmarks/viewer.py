@@ -46,7 +46,7 @@ def _browser_figures(html: Path, repeat: int) -> dict:
 
     from tests.viewer.conftest import CHROMEDRIVER, CHROMIUM, CHROMIUM_FLAGS, wait_ready
 
-    loads, draws_top, draws_all = [], [], []
+    loads, draws_top, draws_all, version = [], [], [], ""
     for _ in range(repeat):
         options = Options()
         options.binary_location = CHROMIUM
@@ -54,6 +54,7 @@ def _browser_figures(html: Path, repeat: int) -> dict:
             options.add_argument(flag)
         driver = webdriver.Chrome(options=options, service=Service(CHROMEDRIVER))
         try:
+            version = driver.capabilities.get("browserVersion", "")
             driver.get(html.as_uri())
             wait_ready(driver, 60)
             loads.append(driver.execute_script("return window.graspdViewer.readyMs"))
@@ -70,6 +71,7 @@ def _browser_figures(html: Path, repeat: int) -> dict:
         "redraw_top50_ms": round(statistics.median(draws_top), 2),
         "redraw_all_grasps_ms": round(statistics.median(draws_all), 2),
         "window": "1200 x 800, software WebGL (SwiftShader)",
+        "chromium": version,
     }
 
 
