@@ -316,8 +316,10 @@
     // colours span the scores shown, so the best 50 of 1,500 are not all one green
     const shownScores = state.shown.map((j) => g.score[j]);
     state.colorRange = shownScores.length ? [Math.min(...shownScores), Math.max(...shownScores)] : [lo, hi];
-    if (state.selected >= 0 && !state.shown.includes(state.selected) && state.selected !== scene.chosen)
-      state.selected = -1;
+    if (state.selected >= 0 && !state.shown.includes(state.selected) && state.selected !== scene.chosen) {
+      state.selected = -1; // hidden by a slider: its details go too
+      showInfo();
+    }
     if (scene.chosen >= 0 && !state.shown.includes(scene.chosen)) state.shown.push(scene.chosen);
     $("min-score-value").textContent = minScore.toFixed(3);
     $("top-value").textContent = `${Math.min(top, count)}`;
