@@ -64,6 +64,9 @@ def test_the_sdk_installs_alone_and_light(tmp_path, python):
         "import graspd.client, sys; assert not {'torch', 'open3d', 'pybullet'} & set(sys.modules)"
     )
     subprocess.run([str(py), "-c", probe], check=True, timeout=120, cwd=tmp_path)
+    # the viewer's page ships as package data
+    page = "from graspd.viewer.page import page_html; assert 'window.graspdViewer' in page_html()"
+    subprocess.run([str(py), "-c", page], check=True, timeout=120, cwd=tmp_path)
     # Its commands run there: a recorded run's summary, and an in-process command that says
     # which install it needs.
     graspd = venv / "bin" / "graspd"
