@@ -55,7 +55,7 @@ def test_ur5_out_of_reach_has_no_solution_and_other_arms_are_refused():
     chain = _chain("ur5")
     far = np.eye(4)[None].copy()
     far[0, :3, 3] = (2.0, 0.0, 0.5)
-    sol, valid = ur_ik(UrLengths.from_chain(chain), far)
+    _, valid = ur_ik(UrLengths.from_chain(chain), far)
     assert not valid.any()
     with pytest.raises(InvalidArgumentError, match="6 joints"):
         UrLengths.from_chain(_chain("panda"))
