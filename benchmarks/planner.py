@@ -7,6 +7,9 @@ IK: --ik-poses poses from forward kinematics of uniform random joint vectors wit
 1 mm and 0.5 degrees by forward kinematics. Errors are measured on every returned solution.
 The time is the median over --repeat runs of solving the first 1,000 poses (after a warm-up).
 
+--arm panda|ur5|xarm7|kinova: that arm's IK (services/arms) against pybullet's on the same
+poses, with the same JSON keys for IK (benchmarks/arm_ik.py says how pybullet is timed).
+
 Plan: plan_grasps for --grasps grasps on the boxes of a seeded synthetic tray scene of
 --points points (services/planner/scenes.py), median over --repeat runs after a warm-up;
 plan_stage_seconds are the medians of PlanResult.seconds (collision_gripper: the gripper's
@@ -50,6 +53,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--repeat", type=int, default=5, help="timed runs (median reported)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--arm",
+        default="baxter",
+        choices=("baxter", "panda", "ur5", "xarm7", "kinova"),
+        help="baxter: the planner's IK and plan time; another arm: its IK (services/arms) "
+        "against pybullet's (benchmarks/arm_ik.py)",
+    )
+    p.add_argument(
+        "--pybullet-poses", type=int, default=300, help="with --arm: poses pybullet solves"
+    )
     return p.parse_args(argv)
 
 
@@ -68,6 +81,17 @@ def _median_seconds(fn, repeat: int) -> tuple[float, list[float], float, list]:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.arm != "baxter":
+        from benchmarks.arm_ik import arm_benchmark
+
+        out = {
+            **arm_benchmark(args.arm, args.ik_poses, args.pybullet_poses, args.repeat, args.seed),
+            "plan_seconds": None,  # the planner plans for Baxter only so far
+            **benchmark_fields(),
+            "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        }
+        _print(out, args.json)
+        return 0
     arm = right_arm()
     rng = np.random.default_rng(args.seed)
     q = rng.uniform(arm.lower, arm.upper, (args.ik_poses, 7))
@@ -113,12 +137,16 @@ def main(argv: list[str] | None = None) -> int:
         # other jobs on a shared machine slow every figure above; this says how busy it was
         "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
     }
-    if args.json:
+    _print(out, args.json)
+    return 0
+
+
+def _print(out: dict, as_json: bool) -> None:
+    if as_json:
         print(json.dumps(out))
     else:
         for k, v in out.items():
             print(f"{k}: {v}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -92,6 +92,16 @@ def _dh(theta: np.ndarray, a: float, d: float, alpha: float) -> np.ndarray:
     return m
 
 
+def _rigid_inverse(t: np.ndarray) -> np.ndarray:
+    """Inverse of rigid transforms (..., 4, 4): a transpose, not a general inverse."""
+    out = np.zeros_like(t)
+    rt = np.swapaxes(t[..., :3, :3], -1, -2)
+    out[..., :3, :3] = rt
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", rt, t[..., :3, 3])
+    out[..., 3, 3] = 1.0
+    return out
+
+
 def ur_ik(
     lengths: UrLengths, poses: np.ndarray, singular_q6: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -129,7 +139,7 @@ def ur_ik(
                 t01 = _dh(q1, a[0], d[0], ALPHA[0])
                 t45 = _dh(q5, a[4], d[4], ALPHA[4])
                 t56 = _dh(q6, a[5], d[5], ALPHA[5])
-                t14 = np.linalg.inv(t01) @ t @ np.linalg.inv(t45 @ t56)
+                t14 = _rigid_inverse(t01) @ t @ _rigid_inverse(t45 @ t56)
                 x, y = t14[:, 0, 3], t14[:, 1, 3]
                 c3 = (x * x + y * y - L.a2 * L.a2 - L.a3 * L.a3) / (2 * L.a2 * L.a3)
                 reach = reach5 & (np.abs(c3) <= 1.0 + 1e-9)

@@ -1,0 +1,198 @@
+"""IK of any arm against pybullet's, for ``python -m benchmarks.planner --arm NAME``.
+
+Poses: forward kinematics of --ik-poses uniform random joint vectors within limits (seeded), as
+TCP poses. A pose counts as solved when at least one returned solution reproduces it within
+1 mm and 0.5 degrees and lies within the limits; errors are measured on every returned
+solution. Time: the median over --repeat runs of solving the first 1,000 poses (after a
+warm-up), reported per 1,000 poses.
+
+pybullet (calculateInverseKinematics on the same URDF, the same poses, the first
+--pybullet-poses of them): per call with its defaults, from the home pose, and what that call
+solves; and per solved pose when each pose is retried from the solver's seed grid (reset to a
+seed, call with 100 iterations) until a solution meets the same tolerances, up to 16 tries, as
+a user wanting an answer would have to. Both ratios are reported.
+
+Arms: the presets (panda, ur5; baxter is ``benchmarks.planner`` without --arm) and, for the
+numerical IK on arms without a closed form, xarm7 and kinova.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from services.arms.description import ArmDescription, load_description, preset, share
+
+# Arms without a preset, for the numerical IK: (URDF under robots/, base, tool).
+OTHER_ARMS = {
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link_base", "link_eef"),
+    "kinova": (
+        "kinova_description/robots/kinova.urdf",
+        "j2s6s200_link_base",
+        "j2s6s200_end_effector",
+    ),
+}
+ARMS = ("panda", "ur5", *OTHER_ARMS)
+
+
+def description(name: str) -> ArmDescription:
+    """A preset, or an arm of example-robot-data described as a user would (numerical IK)."""
+    if name not in OTHER_ARMS:
+        return preset(name)
+    from services.arms.urdf_chain import load_chain
+
+    urdf, base, tool = OTHER_ARMS[name]
+    path = share() / "robots" / urdf
+    chain = load_chain(path, base, tool)
+    home = np.clip(np.zeros(chain.dof), chain.lower, chain.upper).tolist()
+    spec = {"name": name, "urdf": str(path), "base_link": base, "tool_link": tool, "home": home}
+    return load_description(spec)
+
+
+def _pose_errors(d: ArmDescription, q: np.ndarray, poses: np.ndarray):
+    f = d.tcp_poses(q)
+    pos = np.linalg.norm(f[:, :3, 3] - poses[:, :3, 3], axis=1)
+    tr = np.einsum("nij,nij->n", f[:, :3, :3], poses[:, :3, :3])
+    return pos, np.arccos(np.clip((tr - 1) / 2, -1, 1))
+
+
+def _median(fn, repeat: int) -> tuple[float, list[float]]:
+    fn()
+    runs = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        runs.append(time.perf_counter() - t)
+    return statistics.median(runs), runs
+
+
+def _pybullet(d: ArmDescription, poses: np.ndarray, tries: int = 16) -> dict:
+    import pybullet as pb
+
+    from services.arms.numeric_ik import seed_grid
+    from services.robot.baxter_urdf import PACKAGE_PREFIX
+
+    chain = d.chain
+    with tempfile.TemporaryDirectory() as tmp:
+        text = Path(d.urdf).read_text().replace(PACKAGE_PREFIX, f"{share()}/")
+        path = Path(tmp) / "arm.urdf"
+        path.write_text(text)
+        cid = pb.connect(pb.DIRECT)
+        try:
+            robot = pb.loadURDF(str(path), useFixedBase=True, physicsClientId=cid)
+            index, links = {}, {}
+            for i in range(pb.getNumJoints(robot, physicsClientId=cid)):
+                info = pb.getJointInfo(robot, i, physicsClientId=cid)
+                index[info[1].decode()] = i
+                links[info[12].decode()] = i
+            movable = [
+                i
+                for i in range(pb.getNumJoints(robot, physicsClientId=cid))
+                if pb.getJointInfo(robot, i, physicsClientId=cid)[2] != pb.JOINT_FIXED
+            ]
+            ours = [movable.index(index[j.name]) for j in chain.joints]
+            from scipy.spatial.transform import Rotation
+
+            tool = poses @ np.linalg.inv(d.tcp)
+            if d.base_link in links:  # the chain starts below the URDF's root: targets in world
+                state = pb.getLinkState(
+                    robot, links[d.base_link], computeForwardKinematics=True, physicsClientId=cid
+                )
+                world_base = np.eye(4)
+                world_base[:3, :3] = Rotation.from_quat(state[5]).as_matrix()
+                world_base[:3, 3] = state[4]
+                tool = world_base @ tool
+            quats = Rotation.from_quat(Rotation.from_matrix(tool[:, :3, :3]).as_quat()).as_quat()
+            tip = links[d.tool_link]
+
+            def reset(q):
+                for j, v in zip(chain.joints, q, strict=True):
+                    pb.resetJointState(robot, index[j.name], float(v), physicsClientId=cid)
+
+            def call(i, **kw):
+                out = pb.calculateInverseKinematics(
+                    robot,
+                    tip,
+                    tool[i, :3, 3].tolist(),
+                    quats[i].tolist(),
+                    physicsClientId=cid,
+                    **kw,
+                )
+                return np.array(out)[ours]
+
+            def good(q, i):
+                pos, rot = _pose_errors(d, q[None], poses[i : i + 1])
+                inside = np.all((q >= chain.lower - 1e-9) & (q <= chain.upper + 1e-9))
+                return bool(pos[0] <= 1e-3 and rot[0] <= np.radians(0.5) and inside)
+
+            n = len(poses)
+            solved_once = 0
+            t = time.perf_counter()
+            results = []
+            for i in range(n):
+                reset(d.home)
+                results.append(call(i))
+            per_call = (time.perf_counter() - t) / n
+            solved_once = sum(good(q, i) for i, q in enumerate(results))
+            seeds = seed_grid(chain, tries)
+            t = time.perf_counter()
+            solved = 0
+            for i in range(n):
+                for s in seeds:
+                    reset(s)
+                    if good(call(i, maxNumIterations=100, residualThreshold=1e-6), i):
+                        solved += 1
+                        break
+            retried = time.perf_counter() - t
+        finally:
+            pb.disconnect(cid)
+    return {
+        "pybullet_poses": n,
+        "pybullet_seconds_per_call": per_call,
+        "pybullet_one_call_success_rate": solved_once / n,
+        "pybullet_retried_success_rate": solved / n,
+        "pybullet_seconds_per_solved_pose_retried": retried / max(solved, 1),
+    }
+
+
+def arm_benchmark(name: str, poses_count: int, pybullet_poses: int, repeat: int, seed: int) -> dict:
+    d = description(name)
+    chain = d.chain
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(chain.lower, chain.upper, (poses_count, chain.dof))
+    poses = d.tcp_poses(q)
+    t = time.perf_counter()
+    sol, valid = d.solve(poses)
+    solve_all_s = time.perf_counter() - t
+    flat = sol[valid]
+    target = np.repeat(poses, valid.sum(axis=1), axis=0)
+    pos, rot = _pose_errors(d, flat, target)
+    good = (pos <= 1e-3) & (rot <= np.radians(0.5))
+    solved = np.zeros(len(poses), dtype=bool)
+    solved[np.repeat(np.arange(len(poses)), valid.sum(axis=1))[good]] = True
+    n_time = min(1000, poses_count)
+    ik_s, runs = _median(lambda: d.solve(poses[:n_time]), repeat)
+    out = {
+        "arm": name,
+        "ik": d.ik,
+        "ik_poses": poses_count,
+        "ik_success_rate": float(solved.mean()),
+        "ik_max_position_error_m": float(pos.max()) if len(pos) else None,
+        "ik_max_rotation_error_rad": float(rot.max()) if len(rot) else None,
+        "ik_solutions_per_pose_median": float(np.median(valid.sum(axis=1))),
+        "ik_seconds_per_1000_poses": ik_s * 1000.0 / n_time,
+        "ik_runs_s": runs,
+        "ik_all_poses_s": solve_all_s,
+    }
+    pyb = _pybullet(d, poses[:pybullet_poses])
+    per_pose = ik_s / n_time
+    out.update(pyb)
+    out["speedup_vs_pybullet_call"] = pyb["pybullet_seconds_per_call"] / per_pose
+    out["speedup_vs_pybullet_solved_pose"] = (
+        pyb["pybullet_seconds_per_solved_pose_retried"] / per_pose
+    )
+    return out
