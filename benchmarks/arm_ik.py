@@ -18,7 +18,10 @@ numerical IK on arms without a closed form, xarm7 and kinova.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -70,6 +73,20 @@ def _median(fn, repeat: int) -> tuple[float, list[float]]:
     return statistics.median(runs), runs
 
 
+@contextlib.contextmanager
+def _quiet_stdout():
+    """pybullet's C code prints URDF warnings on file descriptor 1, which would break --json."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def _pybullet(d: ArmDescription, poses: np.ndarray, tries: int = 16) -> dict:
     import pybullet as pb
 
@@ -83,7 +100,8 @@ def _pybullet(d: ArmDescription, poses: np.ndarray, tries: int = 16) -> dict:
         path.write_text(text)
         cid = pb.connect(pb.DIRECT)
         try:
-            robot = pb.loadURDF(str(path), useFixedBase=True, physicsClientId=cid)
+            with _quiet_stdout():
+                robot = pb.loadURDF(str(path), useFixedBase=True, physicsClientId=cid)
             index, links = {}, {}
             for i in range(pb.getNumJoints(robot, physicsClientId=cid)):
                 info = pb.getJointInfo(robot, i, physicsClientId=cid)
