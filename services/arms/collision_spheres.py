@@ -77,13 +77,10 @@ def _surface(geom: ET.Element, urdf: Path, rng: np.random.Generator) -> np.ndarr
     if mesh is not None:
         import trimesh
 
-        path = _resolve(mesh.get("filename"), urdf)
-        if path.suffix.lower() == ".dae":
-            from services.planner.collision_fit import read_dae
+        from services.arms.meshes import read_mesh
 
-            m = read_dae(path)
-        else:
-            m = trimesh.load(str(path), force="mesh")
+        path = _resolve(mesh.get("filename"), urdf)
+        m = read_mesh(path)
         scale = np.array([float(v) for v in mesh.get("scale", "1 1 1").split()])
         pts, _ = trimesh.sample.sample_surface(m, SAMPLES, seed=int(rng.integers(2**31)))
         return np.vstack([pts, m.vertices]) * scale

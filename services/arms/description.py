@@ -31,7 +31,7 @@ IK_KINDS = ("ur", "panda", "baxter", "numeric")
 
 def share() -> Path:
     """example-robot-data's installed share folder (its robots/ hold the URDFs)."""
-    from services.robot.baxter_urdf import example_robot_data_share
+    from services.common.robot_data import example_robot_data_share
 
     return example_robot_data_share()
 
@@ -109,7 +109,7 @@ def _tz(z: float) -> np.ndarray:
 def _preset(name: str) -> ArmDescription:
     robots = share() / "robots"
     if name == "baxter":
-        from services.planner.gripper import PAD_CENTRE_Z
+        from services.common.gripper_geometry import PAD_CENTRE_Z
 
         return ArmDescription(
             name="baxter",

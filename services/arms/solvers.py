@@ -68,7 +68,9 @@ def _cached(d: ArmDescription, key: str, build):
 
 
 def _baxter(d: ArmDescription, tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Baxter's own closed form (services/planner/ik.py), regrouped per pose."""
+    """Baxter's own closed form (services/planner/ik.py), regrouped per pose. It is the one
+    import of another service here, made only when Baxter's IK is asked for: Baxter's solver
+    predates services/arms and the planner still runs on it."""
     from services.planner.ik import ArmIk
     from services.planner.robot_model import right_arm
 

@@ -10,9 +10,12 @@
   URDF edited so (robot.baxter_urdf), the planner models the gripper so
   (planner.collision_model, PlannerParams.finger_slot_offset). The simulated Baxter's notes
   (docs/robot.md) give 12.75 mm, measured on the pads' mesh hulls, 1 mm fatter a side.
+- ``PAD_CENTRE_Z``: where Baxter's pads are centred in ``right_gripper``'s frame: the planner
+  places them (planner.gripper), and Baxter's description puts its TCP there (arms).
 """
 
 from __future__ import annotations
 
 GPD_HAND_DEPTH = 0.06
 FINGER_SLOT_OFFSET = 0.01175  # each finger, outward
+PAD_CENTRE_Z = -0.015  # Baxter's pad cylinders' centre in its fingertip/tool frame (URDF)

@@ -33,9 +33,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from services.common.gripper_geometry import GPD_HAND_DEPTH
+from services.common.gripper_geometry import GPD_HAND_DEPTH, PAD_CENTRE_Z
 
-PAD_CENTRE_Z = -0.015  # pad cylinder centre in the fingertip/tool frame (URDF)
 PAD_RADIUS = 0.008
 PAD_LENGTH = 0.037
 # The deepest pad centre: the pads' ends where GPD's fingertips were.

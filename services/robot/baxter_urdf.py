@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import hashlib
 import re
-import sysconfig
 from pathlib import Path
 
 from graspd.schema.files import write_atomic
 from services.common.gripper_geometry import FINGER_SLOT_OFFSET
+from services.common.robot_data import PACKAGE_PREFIX, URDF_RELATIVE, example_robot_data_share
 
-PACKAGE_PREFIX = "package://example-robot-data/"
-URDF_RELATIVE = Path("robots/baxter_description/urdf/baxter.urdf")
+__all__ = ["PACKAGE_PREFIX", "URDF_RELATIVE", "example_robot_data_share"]
 
 # Finger joint origins (y, metres, as the URDF writes them) in the shipped narrow slot, and
 # which way is outward; the wide slot is FINGER_SLOT_OFFSET further out: old y -> new y.
@@ -41,18 +40,6 @@ FINGER_SLOT_Y = {
     for joint, (y, outward) in _NARROW_SLOT_Y.items()
 }
 _EDIT_VERSION = "3"  # bump when the edits below change, so old cached copies are not reused
-
-
-def example_robot_data_share() -> Path:
-    """The installed ``share/example-robot-data`` folder (cmeel layout under site-packages)."""
-    candidates = [Path(sysconfig.get_paths()["purelib"]), Path(sysconfig.get_paths()["platlib"])]
-    for root in candidates:
-        share = root / "cmeel.prefix" / "share" / "example-robot-data"
-        if (share / URDF_RELATIVE).is_file():
-            return share
-    raise FileNotFoundError(
-        "example-robot-data's Baxter URDF is not installed (pip install example-robot-data==6.0.0)"
-    )
 
 
 def _move_finger_slot(text: str) -> str:
