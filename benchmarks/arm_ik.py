@@ -214,3 +214,37 @@ def arm_benchmark(name: str, poses_count: int, pybullet_poses: int, repeat: int,
         pyb["pybullet_seconds_per_solved_pose_retried"] / per_pose
     )
     return out
+
+
+def plan_benchmark(name: str, grasps: int, points: int, boxes: int, seed: int, repeat: int) -> dict:
+    """Plan time of services/arms/planning.py: ``grasps`` grasps on the boxes of a seeded tray
+    scene of ``points`` points placed at the arm's tray centre, from its home pose."""
+    from services.arms.planning import ArmPlanner
+    from services.planner.params import PlannerParams, SceneParams
+    from services.planner.scenes import box_grasps, tray_scene
+
+    d = description(name)
+    cx, cy, z = d.tray_center
+    scene = SceneParams(table_top_z=z, tray_centre_xy=(cx, cy), table_x=(cx - 0.4, cx + 0.4))
+    s = tray_scene(points, boxes, seed=seed, scene=scene)
+    batch = box_grasps(s, grasps, seed=seed + 1)
+    planner = ArmPlanner(d)
+    params = PlannerParams()
+    q = np.array(d.home)
+    results = []
+
+    def run():
+        results.append(planner.plan(batch, s.points, q, params))
+
+    plan_s, runs = _median(run, repeat)
+    stages = {k: statistics.median(r.seconds[k] for r in results) for k in results[0].seconds}
+    last = results[-1]
+    return {
+        "plan_grasps": grasps,
+        "plan_cloud_points": len(s.points),
+        "plan_seconds": plan_s,
+        "plan_runs_s": runs,
+        "plan_stage_seconds": stages,
+        "plans": len(last.plans),
+        "pruned": last.pruned,
+    }

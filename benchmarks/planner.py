@@ -8,7 +8,8 @@ IK: --ik-poses poses from forward kinematics of uniform random joint vectors wit
 The time is the median over --repeat runs of solving the first 1,000 poses (after a warm-up).
 
 --arm panda|ur5|xarm7|kinova: that arm's IK (services/arms) against pybullet's on the same
-poses, with the same JSON keys for IK (benchmarks/arm_ik.py says how pybullet is timed).
+poses, and its plan time (services/arms/planning.py) on the same tray scene placed at the
+arm's tray centre, with the same JSON keys (benchmarks/arm_ik.py says how pybullet is timed).
 
 Plan: plan_grasps for --grasps grasps on the boxes of a seeded synthetic tray scene of
 --points points (services/planner/scenes.py), median over --repeat runs after a warm-up;
@@ -82,11 +83,13 @@ def _median_seconds(fn, repeat: int) -> tuple[float, list[float], float, list]:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.arm != "baxter":
-        from benchmarks.arm_ik import arm_benchmark
+        from benchmarks.arm_ik import arm_benchmark, plan_benchmark
 
         out = {
             **arm_benchmark(args.arm, args.ik_poses, args.pybullet_poses, args.repeat, args.seed),
-            "plan_seconds": None,  # the planner plans for Baxter only so far
+            **plan_benchmark(
+                args.arm, args.grasps, args.points, args.boxes, args.seed, args.repeat
+            ),
             **benchmark_fields(),
             "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
         }

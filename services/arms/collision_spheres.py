@@ -20,6 +20,7 @@ from __future__ import annotations
 import itertools
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -46,20 +47,68 @@ class Spheres:
     pairs: np.ndarray  # (P, 2) sphere indices checked against each other
 
     def world(self, d: ArmDescription, q: np.ndarray) -> np.ndarray:
-        """(N, M, 3) sphere centres in the base frame."""
+        """(N, M, 3) sphere centres in the base frame (one matrix product per chain frame)."""
         frames = d.chain.frames(q)  # (N, dof + 1, 4, 4)
-        n = len(frames)
-        base = np.broadcast_to(np.eye(4), (n, 1, 4, 4))
-        all_frames = np.concatenate([base, frames[:, :-1]], axis=1)  # index 0: base
-        t = all_frames[:, self.frame + 1]
-        return np.einsum("nmij,mj->nmi", t[..., :3, :3], self.centre) + t[..., :3, 3]
+        out = np.empty((len(frames), len(self.radius), 3))
+        for f in np.unique(self.frame):
+            idx = np.flatnonzero(self.frame == f)
+            c = self.centre[idx]
+            if f < 0:  # the base
+                out[:, idx] = c
+                continue
+            t = frames[:, f]
+            out[:, idx] = np.swapaxes(t[:, :3, :3] @ c.T, 1, 2) + t[:, None, :3, 3]
+        return out
+
+    @cached_property
+    def _links(self):
+        """Per link: its spheres and one sphere bounding them; per pair of links, the sphere
+        pairs between them."""
+        names = sorted(set(self.link))
+        which = np.array([names.index(lk) for lk in self.link])
+        centre = np.zeros((len(names), 3))
+        radius = np.zeros(len(names))
+        frame = np.zeros(len(names), dtype=int)
+        for i in range(len(names)):
+            idx = np.flatnonzero(which == i)
+            centre[i] = self.centre[idx].mean(axis=0)
+            radius[i] = (
+                np.linalg.norm(self.centre[idx] - centre[i], axis=1) + self.radius[idx]
+            ).max()
+            frame[i] = self.frame[idx[0]]
+        groups: dict[tuple[int, int], list[int]] = {}
+        for k, (a, b) in enumerate(self.pairs):
+            groups.setdefault((int(which[a]), int(which[b])), []).append(k)
+        link_pairs = np.array(list(groups), dtype=int).reshape(-1, 2)
+        members = [np.array(v) for v in groups.values()]
+        bounds = Spheres(frame, centre, radius, tuple(names), link_pairs)
+        return bounds, members
 
     def self_collision(self, d: ArmDescription, q: np.ndarray) -> np.ndarray:
-        """(N,) True where any pair of spheres overlaps."""
-        c = self.world(d, q)
-        a, b = self.pairs[:, 0], self.pairs[:, 1]
-        gap = np.linalg.norm(c[:, a] - c[:, b], axis=-1) - (self.radius[a] + self.radius[b])
-        return (gap < 0).any(axis=1)
+        """(N,) True where any pair of spheres overlaps: links' bounding spheres first, then
+        the spheres of the pairs of links whose bounds meet."""
+        q = np.atleast_2d(q)
+        bounds, members = self._links
+        hit = np.zeros(len(q), dtype=bool)
+        if not len(bounds.pairs):
+            return hit
+        lc = bounds.world(d, q)
+        a, b = bounds.pairs[:, 0], bounds.pairs[:, 1]
+        diff = lc[:, a] - lc[:, b]
+        near = np.einsum("npi,npi->np", diff, diff) < (bounds.radius[a] + bounds.radius[b]) ** 2
+        if not near.any():
+            return hit
+        c = self.world(d, q[near.any(axis=1)])
+        rows = np.flatnonzero(near.any(axis=1))
+        sub = near[rows]
+        for k in np.flatnonzero(sub.any(axis=0)):
+            r = np.flatnonzero(sub[:, k])
+            pairs = self.pairs[members[k]]
+            pa, pb = pairs[:, 0], pairs[:, 1]
+            dd = c[r][:, pa] - c[r][:, pb]
+            reach = (self.radius[pa] + self.radius[pb]) ** 2
+            hit[rows[r]] |= (np.einsum("npi,npi->np", dd, dd) < reach).any(axis=1)
+        return hit
 
 
 def _resolve(filename: str, urdf: Path) -> Path:

@@ -85,13 +85,18 @@ def numeric_ik(
     params: NumericIkParams | None = None,
     seeds: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(q (N, max_solutions, dof), valid (N, max_solutions)) for tip poses (N, 4, 4)."""
+    """(q (N, max_solutions, dof), valid (N, max_solutions)) for tip poses (N, 4, 4), from
+    ``seeds`` (S, dof) for every pose (default: the grid) or (N, S, dof) per pose."""
     p = params or NumericIkParams()
     poses = np.asarray(poses, dtype=np.float64)
     n, dof = len(poses), chain.dof
     starts = seed_grid(chain, p.seeds, p.grid_seed) if seeds is None else np.asarray(seeds)
-    s = len(starts)
-    q = np.tile(starts, (n, 1))  # (n * s, dof), pose-major
+    if starts.ndim == 3:  # (n, s, dof): starts of each pose's own (a path's previous point)
+        s = starts.shape[1]
+        q = starts.reshape(n * s, dof).astype(np.float64)
+    else:
+        s = len(starts)
+        q = np.tile(starts, (n, 1))  # (n * s, dof), pose-major
     target = np.repeat(poses, s, axis=0)
     lo, hi = chain.lower, chain.upper
     active = np.ones(n * s, dtype=bool)

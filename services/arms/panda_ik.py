@@ -67,18 +67,24 @@ def check_chain(chain: Chain) -> None:
 
 
 def panda_ik(chain: Chain, poses: np.ndarray, q7: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(q (N, len(q7) * 8, 7), valid) for tip poses (N, 4, 4) of ``chain`` (panda_link0 -> its
-    tip), one block of 8 candidates per q7 value."""
+    """(q (N, G * 8, 7), valid) for tip poses (N, 4, 4) of ``chain`` (panda_link0 -> its tip),
+    one block of 8 candidates per q7 value: q7 (G,) for every pose, or (N, G) per pose (a
+    path that keeps each pose's q7)."""
     poses = np.asarray(poses, dtype=np.float64)
+    n = len(poses)
     q7 = np.asarray(q7, dtype=np.float64)
-    n, g = len(poses), len(q7)
-    # link 7's pose, then link 6's for each q7: (n, g, 4, 4)
+    if q7.ndim == 1:  # one grid for every pose
+        q7 = np.broadcast_to(q7, (n, len(q7)))
+    g = q7.shape[1]
+    # link 7's pose, then link 6's for each q7: (n, g, 4, 4); link 7 -> 6 is rigid, so its
+    # inverse is a transpose
     l7 = poses @ np.linalg.inv(chain.tip)
-    j7 = np.zeros((g, 4, 4))
-    j7[:, :3, :3] = RX_P @ _rz(q7)
-    j7[:, :3, 3] = (A7, 0, 0)
-    j7[:, 3, 3] = 1.0
-    l6 = l7[:, None] @ np.linalg.inv(j7)[None]
+    inv_j7 = np.zeros((n, g, 4, 4))
+    r67_t = np.swapaxes(RX_P @ _rz(q7), -1, -2)
+    inv_j7[..., :3, :3] = r67_t
+    inv_j7[..., :3, 3] = -r67_t @ np.array([A7, 0.0, 0.0])
+    inv_j7[..., 3, 3] = 1.0
+    l6 = l7[:, None] @ inv_j7
     r6, o5 = l6[..., :3, :3], l6[..., :3, 3]
     x6, y5 = r6[..., :, 0], -r6[..., :, 2]
     v = o5 - np.array([0.0, 0.0, SHOULDER_Z])
@@ -147,6 +153,7 @@ def panda_ik(chain: Chain, poses: np.ndarray, q7: np.ndarray) -> tuple[np.ndarra
     # the closed form is exact where a branch exists; forward kinematics confirms it (on the
     # candidates within limits only: the check costs more than the solution)
     pose_of, cand = np.nonzero(valid)
-    err = chain.forward(out[pose_of, cand])[:, :3, :] - poses[pose_of, :3, :]
-    valid[pose_of, cand] = np.abs(err).reshape(len(err), -1).max(axis=1) < 1e-6
+    if len(pose_of):
+        err = chain.forward(out[pose_of, cand])[:, :3, :] - poses[pose_of, :3, :]
+        valid[pose_of, cand] = np.abs(err).reshape(len(err), -1).max(axis=1) < 1e-6
     return out, valid

@@ -12,8 +12,10 @@ from services.arms.numeric_ik import numeric_ik
 
 def solve(d: ArmDescription, tcp_poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(q (N, K, dof), valid (N, K)) for TCP poses (N, 4, 4) in the base frame."""
-    tool = np.asarray(tcp_poses, dtype=np.float64) @ np.linalg.inv(d.tcp)
+    tool = np.asarray(tcp_poses, dtype=np.float64).reshape(-1, 4, 4) @ np.linalg.inv(d.tcp)
     chain = d.chain
+    if len(tool) == 0:
+        return np.zeros((0, 1, chain.dof)), np.zeros((0, 1), dtype=bool)
     if d.ik == "ur":
         from services.arms.ur_ik import UrLengths, ur_ik
 
@@ -28,6 +30,31 @@ def solve(d: ArmDescription, tcp_poses: np.ndarray) -> tuple[np.ndarray, np.ndar
     if d.ik == "baxter":
         return _baxter(d, tool)
     return numeric_ik(chain, tool)
+
+
+def solve_near(
+    d: ArmDescription, tcp_poses: np.ndarray, q_near: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(q (N, dof), found (N,)): for each TCP pose the solution nearest q_near (N, dof) on its
+    branch, as a path follows it: Panda keeps q7 (its free joint), the numerical solver starts
+    from q_near, UR takes the nearest of its 8."""
+    q_near = np.asarray(q_near, dtype=np.float64).reshape(-1, d.chain.dof)
+    n = len(q_near)
+    if n == 0:
+        return np.zeros((0, d.chain.dof)), np.zeros(0, dtype=bool)
+    tool = np.asarray(tcp_poses, dtype=np.float64).reshape(-1, 4, 4) @ np.linalg.inv(d.tcp)
+    if d.ik == "panda":
+        from services.arms.panda_ik import panda_ik
+
+        q, valid = panda_ik(d.chain, tool, q_near[:, 6:7])
+    elif d.ik == "numeric":
+        q, valid = numeric_ik(d.chain, tool, seeds=q_near[:, None])
+    else:
+        q, valid = solve(d, tcp_poses)
+    dist = np.where(valid, np.abs(q - q_near[:, None]).max(axis=2), np.inf)
+    k = np.argmin(dist, axis=1)
+    rows = np.arange(n)
+    return q[rows, k], np.isfinite(dist[rows, k])
 
 
 def free_grid(lower: float, upper: float, count: int) -> np.ndarray:

@@ -36,6 +36,9 @@ class PlannerSettings(ServerSettings):
     grpc_workers: int = 4
     max_grasps: int = 20_000
     max_points: int = 2_000_000
+    # Arms of one's own beside the presets (baxter, panda, ur5): description files
+    # (services/arms/description.py), comma-separated; a request names one by its "name".
+    robot_descriptions: str = ""
 
 
 def _params(msg: planning_pb2.PlannerParams) -> tuple[PlannerParams, int]:
@@ -108,9 +111,16 @@ BYTES_PER_POINT = 200
 
 class PlannerCore:
     def __init__(
-        self, max_grasps: int, max_points: int, max_request_memory_mb: float | None = None
+        self,
+        max_grasps: int,
+        max_points: int,
+        max_request_memory_mb: float | None = None,
+        robot_descriptions: str = "",
     ) -> None:
         self.planner: Planner | None = None
+        # other arms: name -> description file ("" for a preset), their planners made on use
+        self.robot_files = _robot_files(robot_descriptions)
+        self.arm_planners: dict = {}
         self.names = joint_names()
         self.max_grasps = max_grasps
         self.max_points = max_points
@@ -119,6 +129,40 @@ class PlannerCore:
 
     def load(self) -> None:
         self.planner = Planner()
+        for name in self.robot_files:  # fail at start-up, not on the first request
+            self._arm(name)
+
+    def _arm(self, name: str):
+        """The planner for an arm other than Baxter (InvalidArgumentError naming "robot")."""
+        from services.arms.description import PRESETS, load_description, preset
+        from services.arms.planning import ArmPlanner
+
+        if name not in self.arm_planners:
+            if name in self.robot_files:
+                d = load_description(self.robot_files[name])
+            elif name in PRESETS:
+                d = preset(name)
+            else:
+                known = sorted({*PRESETS, *self.robot_files})
+                raise InvalidArgumentError("robot", f"unknown robot {name!r}: one of {known}")
+            self.arm_planners[name] = ArmPlanner(d)
+        return self.arm_planners[name]
+
+    def _arm_joints(self, js: joints_pb2.JointState, names: list[str]) -> np.ndarray:
+        q = np.asarray(js.positions_rad, dtype=np.float64)
+        if js.names:
+            given = list(js.names)
+            if sorted(given) != sorted(names) or len(given) != len(q):
+                raise InvalidArgumentError(
+                    "joint_state.names", f"must name {names} once each, got {given}"
+                )
+            q = q[[given.index(n) for n in names]]
+        if q.shape != (len(names),) or not np.isfinite(q).all():
+            raise InvalidArgumentError(
+                "joint_state.positions_rad",
+                f"must hold {len(names)} finite joint positions ({names}), got {len(q)}",
+            )
+        return q
 
     def _joints(self, js: joints_pb2.JointState) -> np.ndarray:
         q = np.asarray(js.positions_rad, dtype=np.float64)
@@ -152,12 +196,17 @@ class PlannerCore:
                 f"(--max-request-memory-mb): send at most {largest} grasps per call",
             )
         params, max_plans = _params(msg.params)
+        robot = msg.robot or "baxter"
+        arm = None if robot == "baxter" else self._arm(robot)
         gs = list(msg.grasps)
         if msg.HasField("cloud") and msg.cloud.data:
             cloud = wire.decode_point_cloud(msg.cloud, "cloud", self.max_points)["points"]
         else:
             cloud = np.zeros((0, 3))
-        q = self._joints(msg.joint_state)
+        if arm is None:
+            q = self._joints(msg.joint_state)
+        else:
+            q = self._arm_joints(msg.joint_state, arm.chain.names)
         try:
             batch = GraspBatch.from_quaternions(
                 wire.vectors_from(g.pose.position for g in gs),
@@ -170,18 +219,32 @@ class PlannerCore:
                 raise DeadlineExceededError("deadline exceeded waiting for the planner")
             try:
                 t0 = time.perf_counter()
-                result = self.planner.plan(batch, cloud, q, params, deadline)
+                if arm is None:
+                    result = self.planner.plan(batch, cloud, q, params, deadline)
+                else:  # the request's width range where it gives one, else the gripper's
+                    p = msg.params
+                    result = arm.plan(
+                        batch,
+                        cloud,
+                        q,
+                        params,
+                        p.min_width_m if p.HasField("min_width_m") else None,
+                        p.max_width_m if p.HasField("max_width_m") else None,
+                    )
                 seconds = time.perf_counter() - t0
             finally:
                 self.lock.release()
         except InvalidArgumentError as exc:
             raise type(exc)(_rename(exc.field), exc.problem) from exc
         deadline.check("planning")
-        return self._encode(result, max_plans, seconds)
+        names = list(self.names) if arm is None else arm.chain.names
+        return self._encode(result, max_plans, seconds, names, robot)
 
-    def _encode(self, result: PlanResult, max_plans: int, seconds: float):
+    def _encode(
+        self, result: PlanResult, max_plans: int, seconds: float, names: list[str], robot: str
+    ):
         def js(v: np.ndarray) -> joints_pb2.JointState:
-            return joints_pb2.JointState(names=list(self.names), positions_rad=v.tolist())
+            return joints_pb2.JointState(names=names, positions_rad=v.tolist())
 
         plans = result.plans[:max_plans]
         quats = quaternions_from_rotations(np.array([p.rotation for p in plans]).reshape(-1, 3, 3))
@@ -217,6 +280,7 @@ class PlannerCore:
             pruned=planning_pb2.PruneCounts(**{k: int(v) for k, v in result.pruned.items()}),
             reasons=result.reasons.astype(int).tolist(),
             seconds=seconds,
+            robot=robot,
         )
 
 
@@ -224,7 +288,8 @@ def planner_service(core: PlannerCore) -> ServiceDef:
     return ServiceDef(
         full_name=FULL_NAME,
         short_name="planner",
-        description="Baxter grasp planning: IK, collision pruning, filters, averaging, utility.",
+        description="Grasp planning for Baxter (the default), Panda, UR5 or a described arm: "
+        "IK, collision pruning, filters, averaging, utility.",
         startup=core.load,
         methods=[
             Method(
@@ -239,6 +304,27 @@ def planner_service(core: PlannerCore) -> ServiceDef:
     )
 
 
+def _robot_files(value: str) -> dict[str, str]:
+    """--robot-descriptions: each file's description "name" -> the file."""
+    import json
+
+    out = {}
+    for path in filter(None, (v.strip() for v in value.split(","))):
+        try:
+            name = json.loads(open(path).read()).get("name")
+        except (OSError, ValueError, AttributeError) as exc:
+            raise InvalidArgumentError("robot_descriptions", f"{path}: {exc}") from None
+        if not name:
+            raise InvalidArgumentError("robot_descriptions", f'{path} gives no "name"')
+        out[str(name)] = path
+    return out
+
+
 def build_server(settings: PlannerSettings) -> ServiceServer:
-    core = PlannerCore(settings.max_grasps, settings.max_points, settings.max_request_memory_mb)
+    core = PlannerCore(
+        settings.max_grasps,
+        settings.max_points,
+        settings.max_request_memory_mb,
+        settings.robot_descriptions,
+    )
     return ServiceServer(planner_service(core), settings)

@@ -67,16 +67,18 @@ class PlannerParams(_message.Message):
     def __init__(self, joint_limit_margin_rad: _Optional[float] = ..., min_width_m: _Optional[float] = ..., max_width_m: _Optional[float] = ..., pre_grasp_distance_m: _Optional[float] = ..., lift_height_m: _Optional[float] = ..., max_plans: _Optional[int] = ..., averaging_distance_m: _Optional[float] = ..., averaging_angle_rad: _Optional[float] = ..., weight_height: _Optional[float] = ..., weight_width: _Optional[float] = ..., weight_verticality: _Optional[float] = ..., weight_cspace_distance: _Optional[float] = ..., weight_score: _Optional[float] = ..., weight_lever_arm: _Optional[float] = ...) -> None: ...
 
 class PlanGraspsRequest(_message.Message):
-    __slots__ = ("grasps", "cloud", "joint_state", "params")
+    __slots__ = ("grasps", "cloud", "joint_state", "params", "robot")
     GRASPS_FIELD_NUMBER: _ClassVar[int]
     CLOUD_FIELD_NUMBER: _ClassVar[int]
     JOINT_STATE_FIELD_NUMBER: _ClassVar[int]
     PARAMS_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
     grasps: _containers.RepeatedCompositeFieldContainer[_grasp_pb2.Grasp]
     cloud: _point_cloud_pb2.PointCloud
     joint_state: _joints_pb2.JointState
     params: PlannerParams
-    def __init__(self, grasps: _Optional[_Iterable[_Union[_grasp_pb2.Grasp, _Mapping]]] = ..., cloud: _Optional[_Union[_point_cloud_pb2.PointCloud, _Mapping]] = ..., joint_state: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., params: _Optional[_Union[PlannerParams, _Mapping]] = ...) -> None: ...
+    robot: str
+    def __init__(self, grasps: _Optional[_Iterable[_Union[_grasp_pb2.Grasp, _Mapping]]] = ..., cloud: _Optional[_Union[_point_cloud_pb2.PointCloud, _Mapping]] = ..., joint_state: _Optional[_Union[_joints_pb2.JointState, _Mapping]] = ..., params: _Optional[_Union[PlannerParams, _Mapping]] = ..., robot: _Optional[str] = ...) -> None: ...
 
 class UtilityTerms(_message.Message):
     __slots__ = ("height_m", "width_m", "approach_angle_rad", "cspace_distance_rad", "score", "lever_arm_m")
@@ -129,13 +131,15 @@ class PruneCounts(_message.Message):
     def __init__(self, width: _Optional[int] = ..., no_ik: _Optional[int] = ..., joint_limits: _Optional[int] = ..., collision: _Optional[int] = ...) -> None: ...
 
 class PlanGraspsResponse(_message.Message):
-    __slots__ = ("plans", "pruned", "seconds", "reasons")
+    __slots__ = ("plans", "pruned", "seconds", "reasons", "robot")
     PLANS_FIELD_NUMBER: _ClassVar[int]
     PRUNED_FIELD_NUMBER: _ClassVar[int]
     SECONDS_FIELD_NUMBER: _ClassVar[int]
     REASONS_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_FIELD_NUMBER: _ClassVar[int]
     plans: _containers.RepeatedCompositeFieldContainer[GraspPlan]
     pruned: PruneCounts
     seconds: float
     reasons: _containers.RepeatedScalarFieldContainer[PruneReason]
-    def __init__(self, plans: _Optional[_Iterable[_Union[GraspPlan, _Mapping]]] = ..., pruned: _Optional[_Union[PruneCounts, _Mapping]] = ..., seconds: _Optional[float] = ..., reasons: _Optional[_Iterable[_Union[PruneReason, str]]] = ...) -> None: ...
+    robot: str
+    def __init__(self, plans: _Optional[_Iterable[_Union[GraspPlan, _Mapping]]] = ..., pruned: _Optional[_Union[PruneCounts, _Mapping]] = ..., seconds: _Optional[float] = ..., reasons: _Optional[_Iterable[_Union[PruneReason, str]]] = ..., robot: _Optional[str] = ...) -> None: ...
