@@ -30,9 +30,11 @@ import numpy as np
 
 from services.arms.description import ArmDescription, load_description, preset, share
 
-# Arms without a preset, for the numerical IK: (URDF under robots/, base, tool).
+# Arms without a preset, for the numerical IK: (URDF under robots/, base, tool, the TCP's
+# offset along the tool link's z: xArm's flange carries no gripper, so one of xArm's own
+# gripper's length; Kinova's end-effector link is already between its fingers).
 OTHER_ARMS = {
-    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link_base", "link_eef"),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link_base", "link_eef", 0.17),
     "kinova": (
         "kinova_description/robots/kinova.urdf",
         "j2s6s200_link_base",
@@ -48,11 +50,18 @@ def description(name: str) -> ArmDescription:
         return preset(name)
     from services.arms.urdf_chain import load_chain
 
-    urdf, base, tool = OTHER_ARMS[name]
+    urdf, base, tool, tcp = OTHER_ARMS[name]
     path = share() / "robots" / urdf
     chain = load_chain(path, base, tool)
     home = np.clip(np.zeros(chain.dof), chain.lower, chain.upper).tolist()
-    spec = {"name": name, "urdf": str(path), "base_link": base, "tool_link": tool, "home": home}
+    spec = {
+        "name": name,
+        "urdf": str(path),
+        "base_link": base,
+        "tool_link": tool,
+        "home": home,
+        "tcp": [0.0, 0.0, tcp],
+    }
     return load_description(spec)
 
 
