@@ -39,6 +39,7 @@ OTHER_ARMS = {
         "kinova_description/robots/kinova.urdf",
         "j2s6s200_link_base",
         "j2s6s200_end_effector",
+        0.0,
     ),
 }
 ARMS = ("panda", "ur5", *OTHER_ARMS)
