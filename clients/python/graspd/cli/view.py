@@ -57,11 +57,16 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         "(text or NPY; default: the scan is in the base frame)",
     )
     v.add_argument(
+        "--robot",
+        default="",
+        help="with --planner: the arm to plan for (baxter, the default; panda, ur5, or one the "
+        "planner was started with); another arm needs its --joints",
+    )
+    v.add_argument(
         "--joints",
         type=float,
         nargs="+",
         metavar="RAD",
-        default=[0.0] * 7,
         help="with --planner: the arm's joints, from which the utility measures each plan's "
         "joint-space distance (default: Baxter's right arm at zero, s0 to w2)",
     )
@@ -112,6 +117,9 @@ def plan_scene(scene, points: np.ndarray, args: argparse.Namespace):
     from graspd.schema.wire import encode_point_cloud, pose_from_matrix
     from graspd.v1 import joints_pb2, planning_pb2
 
+    if args.joints is None and args.robot not in ("", "baxter"):
+        raise InvalidArgumentError("--joints", f"give the {args.robot}'s joint positions")
+    joints = [0.0] * 7 if args.joints is None else args.joints
     t = np.eye(4)
     if args.base_from_scan:
         t = read_matrix(args.base_from_scan, "--base-from-scan")
@@ -119,7 +127,8 @@ def plan_scene(scene, points: np.ndarray, args: argparse.Namespace):
     request = planning_pb2.PlanGraspsRequest(
         grasps=_transform_grasps(scene.grasps, t),
         cloud=encode_point_cloud(points @ t[:3, :3].T + t[:3, 3]),
-        joint_state=joints_pb2.JointState(positions_rad=args.joints),
+        joint_state=joints_pb2.JointState(positions_rad=joints),
+        robot=args.robot,
     )
     if args.min_aperture_m is not None:
         request.params.min_width_m = args.min_aperture_m
