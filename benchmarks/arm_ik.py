@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.timing import median_seconds
 from services.arms.description import ArmDescription, load_description, preset, share
 
 # Arms without a preset, for the numerical IK: (URDF under robots/, base, tool, the TCP's
@@ -71,16 +72,6 @@ def _pose_errors(d: ArmDescription, q: np.ndarray, poses: np.ndarray):
     pos = np.linalg.norm(f[:, :3, 3] - poses[:, :3, 3], axis=1)
     tr = np.einsum("nij,nij->n", f[:, :3, :3], poses[:, :3, :3])
     return pos, np.arccos(np.clip((tr - 1) / 2, -1, 1))
-
-
-def _median(fn, repeat: int) -> tuple[float, list[float]]:
-    fn()
-    runs = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        runs.append(time.perf_counter() - t)
-    return statistics.median(runs), runs
 
 
 @contextlib.contextmanager
@@ -203,7 +194,7 @@ def arm_benchmark(name: str, poses_count: int, pybullet_poses: int, repeat: int,
     solved = np.zeros(len(poses), dtype=bool)
     solved[np.repeat(np.arange(len(poses)), valid.sum(axis=1))[good]] = True
     n_time = min(1000, poses_count)
-    ik_s, runs = _median(lambda: d.solve(poses[:n_time]), repeat)
+    ik_s, runs = median_seconds(lambda: d.solve(poses[:n_time]), repeat)
     out = {
         "arm": name,
         "ik": d.ik,
@@ -246,7 +237,7 @@ def plan_benchmark(name: str, grasps: int, points: int, boxes: int, seed: int, r
     def run():
         results.append(planner.plan(batch, s.points, q, params))
 
-    plan_s, runs = _median(run, repeat)
+    plan_s, runs = median_seconds(run, repeat)
     stages = {k: statistics.median(r.seconds[k] for r in results) for k in results[0].seconds}
     last = results[-1]
     return {

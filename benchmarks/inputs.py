@@ -19,12 +19,11 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import statistics
 import sys
-import time
 
 import numpy as np
 
+from benchmarks.timing import median_seconds
 from graspd.cli.output import add_json_argument, emit_json
 from graspd.client import DepthCamera, build_detect_request
 from graspd.schema.cloud_files import read_points
@@ -33,16 +32,6 @@ from services.detection.params import CandidateParams
 from services.detection.preprocess import prepare_cloud
 from services.detection.tabletop import find_tabletop
 from services.detection.wire import decode_request
-
-
-def _median(fn, repeat: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -109,24 +98,24 @@ def main(argv: list[str] | None = None) -> int:
     result = {
         "image": f"{w} x {h}",
         "png_bytes": len(png),
-        "decode_one_raw_s": _median(lambda: decode_request(one_raw, limit), args.repeat),
-        "decode_one_png_s": _median(lambda: decode_request(one_png, limit), args.repeat),
-        "decode_two_raw_s": _median(lambda: decode_request(two, limit), args.repeat),
+        "decode_one_raw_s": median_seconds(lambda: decode_request(one_raw, limit), args.repeat)[0],
+        "decode_one_png_s": median_seconds(lambda: decode_request(one_png, limit), args.repeat)[0],
+        "decode_two_raw_s": median_seconds(lambda: decode_request(two, limit), args.repeat)[0],
         "table_scene_points_used": len(prepared.points),
         "table_scene_clusters": len(scene.clusters),
-        "tabletop_table_scene_s": _median(
+        "tabletop_table_scene_s": median_seconds(
             lambda: find_tabletop(prepared.points, prepared.viewpoints, normals=prepared.normals),
             args.repeat,
-        ),
-        "tabletop_table_mug_s": _median(
+        )[0],
+        "tabletop_table_mug_s": median_seconds(
             lambda: find_tabletop(
                 mug_prepared.points, mug_prepared.viewpoints, normals=mug_prepared.normals
             ),
             args.repeat,
-        ),
+        )[0],
         "table_mug_detect_s": {
-            "whole cloud": _median(lambda: detect(False), args.repeat),
-            "tabletop": _median(lambda: detect(True), args.repeat),
+            "whole cloud": median_seconds(lambda: detect(False), args.repeat)[0],
+            "tabletop": median_seconds(lambda: detect(True), args.repeat)[0],
         },
         "table_mug_region_points": {
             "whole cloud": plain.region_points,

@@ -15,9 +15,9 @@ import argparse
 import json
 import statistics
 import tempfile
-import time
 from pathlib import Path
 
+from benchmarks.timing import median_seconds
 from graspd.cli.output import add_json_argument, emit_json
 from graspd.client import build_detect_request
 from graspd.grasps import GraspSet
@@ -27,16 +27,6 @@ from graspd.viewer.page import page_html
 from graspd.viewer.scene import Scene
 
 SCANS = {"krylon.pcd": None, "table_mug.pcd": [0.0, 0.0, 0.0]}  # name: viewpoint
-
-
-def _median(fn, repeat: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def _browser_figures(html: Path, repeat: int) -> dict:
@@ -105,9 +95,9 @@ def main(argv: list[str] | None = None) -> int:
                 "points": len(scene.points),
                 "grasps": len(grasps),
                 "scene_json_bytes": len(body),
-                "scene_json_s": _median(
+                "scene_json_s": median_seconds(
                     lambda s=scene: json.dumps(s.to_json(), separators=(",", ":")), args.repeat
-                ),
+                )[0],
                 "exported_html_bytes": html.stat().st_size,
                 "browser": _browser_figures(html, args.repeat),
             }

@@ -59,6 +59,19 @@ def detection_server():
 
 
 @pytest.fixture(scope="module")
+def planner_server():
+    """The planner service in this process on free loopback ports."""
+    from services.planner.api import PlannerSettings, build_server
+
+    srv = build_server(PlannerSettings(grpc_port=0, http_port=0))
+    try:
+        srv.start(wait_ready=True)
+        yield srv
+    finally:
+        srv.stop(1.0)
+
+
+@pytest.fixture(scope="module")
 def robot_server():
     """The robot service in this process on free loopback ports: (server, core)."""
     core = RobotCore(lease_s=60.0)

@@ -38,7 +38,7 @@ from services.planner.averaging import averaged_positions
 from services.planner.inputs import GraspBatch
 from services.planner.params import PlannerParams
 from services.planner.planning import COUNTED_AS, Plan, PlanResult, PruneReason
-from services.planner.utility import TERMS, utility_terms
+from services.planner.utility import utility_terms
 
 FINGER_THICKNESS = 0.01  # m, along the closing direction
 PALM_THICKNESS = 0.02  # m, along the approach
@@ -290,14 +290,8 @@ class ArmPlanner:
         terms = utility_terms(centres, g_rot[:, :, 0], widths, q_grasp, q_ref, scores)
         util = terms.utility(params.utility)
         tool = self.d.tcp_poses(q_grasp) @ np.linalg.inv(self.d.tcp)
-        values = [
-            terms.height,
-            terms.width,
-            terms.approach_angle,
-            terms.cspace_distance,
-            terms.score_values(),
-            terms.lever_arm_values(),
-        ]
+        order = np.argsort(-util, kind="stable")
+        term_dicts = terms.term_dicts(order)
         return [
             Plan(
                 grasp_index=int(surv[k]),
@@ -314,7 +308,7 @@ class ArmPlanner:
                 width=float(widths[k]),
                 score=float(scores[k]),
                 utility=float(util[k]),
-                terms={name: float(v[k]) for name, v in zip(TERMS, values, strict=True)},
+                terms=term_dicts[i],
             )
-            for k in np.argsort(-util, kind="stable")
+            for i, k in enumerate(order)
         ]

@@ -89,7 +89,7 @@ from services.planner.solutions import (
     rank_within,
     solutions_with_twins,
 )
-from services.planner.utility import TERMS, utility_terms
+from services.planner.utility import utility_terms
 
 PRUNE_REASONS = ("width", "no_ik", "joint_limits", "collision")
 PAD_FIT_CELL = 0.005  # m, the cloud's resolution for fitting the pads
@@ -655,14 +655,7 @@ class Planner:
         order = np.argsort(-util, kind="stable")
         t_rot = flip_rot(e.rot[surv], e.flip[s.final_rows])
         t_pos = gripper.tool_positions(s.final_pos, g_rot, params.pad_depth)
-        term_arrays = [
-            terms.height,
-            terms.width,
-            terms.approach_angle,
-            terms.cspace_distance,
-            terms.score_values(),
-            terms.lever_arm_values(),
-        ]
+        term_dicts = terms.term_dicts(order)
         return [
             Plan(
                 grasp_index=int(gi[k]),
@@ -679,9 +672,9 @@ class Planner:
                 width=float(widths[k]),
                 score=float(scores[gi[k]]),
                 utility=float(util[k]),
-                terms={name: float(v[k]) for name, v in zip(TERMS, term_arrays, strict=True)},
+                terms=term_dicts[i],
             )
-            for k in order
+            for i, k in enumerate(order)
         ]
 
 

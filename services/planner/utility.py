@@ -57,6 +57,18 @@ class UtilityTerms:
     def lever_arm_values(self) -> np.ndarray:
         return np.zeros_like(self.height) if self.lever_arm is None else self.lever_arm
 
+    def term_dicts(self, order: np.ndarray) -> list[dict[str, float]]:
+        """Each grasp's terms by TERMS name, for the grasps in ``order``."""
+        values = [
+            self.height,
+            self.width,
+            self.approach_angle,
+            self.cspace_distance,
+            self.score_values(),
+            self.lever_arm_values(),
+        ]
+        return [{name: float(v[k]) for name, v in zip(TERMS, values, strict=True)} for k in order]
+
 
 def approach_angles(approaches: np.ndarray) -> np.ndarray:
     """(N, 3) unit approach vectors -> angle to the base's -z axis (radians)."""

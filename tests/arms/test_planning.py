@@ -86,18 +86,6 @@ def test_width_reach_and_a_wall_in_the_fingers_each_give_their_reason():
     assert narrow.reasons[0] == PruneReason.WIDTH
 
 
-@pytest.fixture(scope="module")
-def planner():
-    from services.planner.api import PlannerSettings, build_server
-
-    srv = build_server(PlannerSettings(grpc_port=0, http_port=0))
-    try:
-        srv.start(wait_ready=True)
-        yield srv
-    finally:
-        srv.stop(1.0)
-
-
 def _request(d, s, batch, robot: str) -> planning_pb2.PlanGraspsRequest:
     quats = quaternions_from_rotations(batch.rotations)
     return planning_pb2.PlanGraspsRequest(
@@ -109,11 +97,11 @@ def _request(d, s, batch, robot: str) -> planning_pb2.PlanGraspsRequest:
 
 
 @pytest.mark.parametrize("name", ["panda", "ur5"])
-def test_the_service_plans_for_the_named_arm_over_both_transports(planner, name):
+def test_the_service_plans_for_the_named_arm_over_both_transports(planner_server, name):
     d, s, batch = _scene(name, grasps=40)
     req = _request(d, s, batch, name)
     answers = []
-    for address in (planner.grpc_address, planner.http_url):
+    for address in (planner_server.grpc_address, planner_server.http_url):
         with PlannerClient(address) as client:
             answers.append(client.plan(req))
     a, b = answers
@@ -123,9 +111,9 @@ def test_the_service_plans_for_the_named_arm_over_both_transports(planner, name)
     assert len(a.reasons) == len(batch)
 
 
-def test_the_service_refuses_an_unknown_robot_or_the_wrong_joints(planner):
+def test_the_service_refuses_an_unknown_robot_or_the_wrong_joints(planner_server):
     d, s, batch = _scene("panda", grasps=10)
-    with PlannerClient(planner.grpc_address) as client:
+    with PlannerClient(planner_server.grpc_address) as client:
         with pytest.raises(GraspdError) as e:
             client.plan(_request(d, s, batch, "kuka"))
         assert e.value.code == "INVALID_ARGUMENT" and e.value.field == "robot"

@@ -13,7 +13,6 @@ import urllib.request
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from tests.paths import ROOT, SCANS
 from tests.viewer.conftest import wait_ready
@@ -142,18 +141,6 @@ def test_clicking_a_grasp_shows_its_score_width_and_pose(browser, graspd_view, d
     click_at(browser, 1190, 640)
     assert browser.execute_script("return window.graspdViewer.selected") == -1
     assert "Click a grasp" in browser.find_element("id", "grasp-info").text
-
-
-@pytest.fixture(scope="module")
-def planner_server():
-    from services.planner.api import PlannerSettings, build_server
-
-    srv = build_server(PlannerSettings(grpc_port=0, http_port=0))
-    try:
-        srv.start(wait_ready=True)
-        yield srv
-    finally:
-        srv.stop(1.0)
 
 
 def test_with_a_planner_a_click_shows_the_plan_or_why_it_was_pruned(

@@ -77,28 +77,23 @@ def test_an_unreachable_detection_server_is_a_clear_error(tmp_path):
     assert not (tmp_path / "out.html").exists()
 
 
-def test_a_scan_planned_for_a_panda_exports_each_grasps_verdict(detection_server, tmp_path):
+def test_a_scan_planned_for_a_panda_exports_each_grasps_verdict(
+    detection_server, planner_server, tmp_path
+):
     import json
     import re
 
-    from services.planner.api import PlannerSettings, build_server
-
-    planner = build_server(PlannerSettings(grpc_port=0, http_port=0))
-    planner.start(wait_ready=True)
-    try:
-        pose = tmp_path / "T_base_scan.txt"
-        pose.write_text("1 0 0 0.5\n0 1 0 0\n0 0 1 0.1\n0 0 0 1\n")  # in front of the Panda
-        out = tmp_path / "panda.html"
-        base = [str(SCANS / "krylon.pcd"), "--server", detection_server.grpc_address]
-        base += ["--planner", planner.grpc_address, "--robot", "panda", "--html", str(out)]
-        _refused(_view(*base), "--joints")  # another arm's joints must be given
-        home = ["0", "-0.785398", "0", "-2.35619", "0", "1.5707", "0.785398"]
-        done = _view(*base, "--base-from-scan", str(pose), "--joints", *home)
-        assert done.returncode == 0, done.stderr
-        assert "grasps planned" in done.stderr
-        data = re.search(r'id="graspd-scenes">(.*?)</script>', out.read_text()).group(1)
-        scene = json.loads(data)["scenes"][0]["scene"]
-        reasons = scene["grasps"]["reason"]
-        assert len(reasons) == len(scene["grasps"]["score"]) and "planned" in reasons
-    finally:
-        planner.stop(1.0)
+    pose = tmp_path / "T_base_scan.txt"
+    pose.write_text("1 0 0 0.5\n0 1 0 0\n0 0 1 0.1\n0 0 0 1\n")  # in front of the Panda
+    out = tmp_path / "panda.html"
+    base = [str(SCANS / "krylon.pcd"), "--server", detection_server.grpc_address]
+    base += ["--planner", planner_server.grpc_address, "--robot", "panda", "--html", str(out)]
+    _refused(_view(*base), "--joints")  # another arm's joints must be given
+    home = ["0", "-0.785398", "0", "-2.35619", "0", "1.5707", "0.785398"]
+    done = _view(*base, "--base-from-scan", str(pose), "--joints", *home)
+    assert done.returncode == 0, done.stderr
+    assert "grasps planned" in done.stderr
+    data = re.search(r'id="graspd-scenes">(.*?)</script>', out.read_text()).group(1)
+    scene = json.loads(data)["scenes"][0]["scene"]
+    reasons = scene["grasps"]["reason"]
+    assert len(reasons) == len(scene["grasps"]["score"]) and "planned" in reasons
