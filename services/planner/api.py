@@ -118,7 +118,9 @@ class PlannerCore:
         robot_descriptions: str = "",
     ) -> None:
         self.planner: Planner | None = None
-        # other arms: name -> description file ("" for a preset), their planners made on use
+        # arms of one's own: name -> description file. Their planners are made at start-up (a
+        # bad file fails there), the presets' on their first request: fitting an arm's
+        # collision spheres takes a few seconds.
         self.robot_files = _robot_files(robot_descriptions)
         self.arm_planners: dict = {}
         self.names = joint_names()
