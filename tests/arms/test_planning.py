@@ -10,6 +10,7 @@ import pytest
 from graspd.client import PlannerClient
 from graspd.rpc import GraspdError
 from graspd.schema import wire
+from graspd.schema.errors import InvalidArgumentError
 from graspd.schema.transforms import quaternions_from_rotations
 from graspd.v1 import joints_pb2, planning_pb2
 from services.arms.description import preset
@@ -138,3 +139,39 @@ def test_the_service_refuses_an_unknown_robot_or_the_wrong_joints(planner_server
             ),
         )
         assert client.plan(baxter).robot == "baxter"
+
+
+def test_a_planner_started_with_a_description_plans_for_it_by_name(tmp_path):
+    import json
+
+    from services.planner.api import PlannerSettings, build_server
+    from tests.arms.conftest import urdf_path
+
+    spec = {
+        "name": "my_xarm",
+        "urdf": str(urdf_path("xarm7")),
+        "base_link": "link_base",
+        "tool_link": "link_eef",
+        "tcp": [0, 0, 0.17],
+        "home": [0, 0, 0, 0.5, 0, 0.5, 0],
+    }
+    path = tmp_path / "my_xarm.json"
+    path.write_text(json.dumps(spec))
+    srv = build_server(PlannerSettings(grpc_port=0, http_port=0, robot_descriptions=str(path)))
+    try:
+        srv.start(wait_ready=True)
+        _, s, batch = _scene("panda", grasps=8)
+        from services.arms.description import load_description
+
+        mine = load_description(path)
+        req = _request(mine, s, batch, "my_xarm")
+        with PlannerClient(srv.grpc_address) as client:
+            resp = client.plan(req)
+        assert resp.robot == "my_xarm" and len(resp.reasons) == len(batch)
+        assert all(list(p.grasp_joints.names) == mine.chain.names for p in resp.plans)
+    finally:
+        srv.stop(1.0)
+    with pytest.raises(InvalidArgumentError, match='gives no "name"'):
+        bad = tmp_path / "bad.json"
+        bad.write_text("{}")
+        build_server(PlannerSettings(grpc_port=0, http_port=0, robot_descriptions=str(bad)))
