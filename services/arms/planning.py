@@ -49,10 +49,12 @@ def voxel_means(points: np.ndarray, size: float) -> np.ndarray:
     """The mean point of each occupied cell of a ``size`` grid: the obstacle model."""
     if len(points) == 0:
         return points
-    keys = np.floor(points / size).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    sums = np.zeros((len(counts), 3))
-    np.add.at(sums, inverse.ravel(), points)
+    cells = np.floor(points / size).astype(np.int64)
+    cells -= cells.min(axis=0)
+    span = cells.max(axis=0) + 1
+    keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]  # one int per cell
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    sums = np.stack([np.bincount(inverse, weights=points[:, k]) for k in range(3)], axis=1)
     return sums / counts[:, None]
 
 
