@@ -45,16 +45,23 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         help="a point-cloud file (PCD, PLY, XYZ, NPY (N, 3) or (H, W, 3)) or a depth image "
         "(PNG, float or 16-bit TIFF, NPY (H, W); with --intrinsics)",
     )
-    add_viewpoint_argument(det)
-    add_depth_arguments(det)
-    det.add_argument("--server", help="detection service: host:port (gRPC) or http://host:port")
-    det.add_argument("--timeout", type=float, default=60.0, help="seconds (with --server)")
-    add_backend_arguments(det, "in-process only; a server has its own")
+    add_scan_source_arguments(det, "seconds (with --server)")
     det.add_argument("--top", type=int, default=10, help="grasps printed and drawn")
     add_json_argument(det, "the grasps, best first")
     det.add_argument("--png", metavar="OUT.png", help="draw the cloud and the best grasps")
     add_request_arguments(det)
     det.set_defaults(fn=lambda args: cmd_detect(args, hooks))
+
+
+def add_scan_source_arguments(p: argparse.ArgumentParser, timeout_help: str) -> None:
+    """What build_scan_request and run_detection read besides SCAN and the request's options:
+    the viewpoint, a depth image's camera, the detection server and the in-process backend
+    (graspd detect and graspd view take the same)."""
+    add_viewpoint_argument(p)
+    add_depth_arguments(p)
+    p.add_argument("--server", help="detection service: host:port (gRPC) or http://host:port")
+    p.add_argument("--timeout", type=float, default=60.0, help=timeout_help)
+    add_backend_arguments(p, "in-process only; a server has its own")
 
 
 @dataclass

@@ -18,9 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from graspd.cli.arguments import (
-    add_backend_arguments,
-    add_depth_arguments,
-    add_viewpoint_argument,
     read_matrix,
 )
 from graspd.cli.output import note
@@ -30,6 +27,7 @@ TARGET = "target"
 
 
 def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
+    from graspd.cli.detect import add_scan_source_arguments
     from graspd.schema.request_options import add_request_arguments
 
     v = sub.add_parser(
@@ -44,7 +42,6 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         help="a point-cloud file or depth image (as graspd detect reads), or a clutter run's "
         "folder recorded with --record-scenes",
     )
-    v.add_argument("--server", help="detection service: host:port (gRPC) or http://host:port")
     v.add_argument(
         "--planner",
         help="planner service (host:port): plan the grasps and show each one's plan or the "
@@ -70,7 +67,6 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         help="with --planner: the arm's joints, from which the utility measures each plan's "
         "joint-space distance (default: Baxter's right arm at zero, s0 to w2)",
     )
-    v.add_argument("--timeout", type=float, default=60.0, help="seconds per service call")
     v.add_argument("--host", default="127.0.0.1", help="listen here (beyond loopback: --token)")
     v.add_argument("--port", type=int, default=8090, help="listen on this port (0: any free one)")
     v.add_argument(
@@ -87,9 +83,7 @@ def register(sub: argparse._SubParsersAction, hooks: dict) -> None:
         help="RUN_DIR: only this round's attempts (repeatable; an exported page holds every "
         "scene it shows, about 1.7 MB per passive attempt)",
     )
-    add_viewpoint_argument(v)
-    add_depth_arguments(v)
-    add_backend_arguments(v, "in-process only; a server has its own")
+    add_scan_source_arguments(v, "seconds per service call")
     add_request_arguments(v)
     v.set_defaults(fn=lambda args: cmd_view(args, hooks))
 
@@ -199,17 +193,18 @@ def cmd_view(args: argparse.Namespace, hooks: dict) -> int:
     from graspd.viewer.page import page_html
     from graspd.viewer.server import ViewerServer
 
+    server = None
     try:
         if args.html is None:  # the port first: a busy one is refused before any detection
             server = ViewerServer(args.host, args.port, args.token)
         title, scenes = _scenes(args, hooks)
-        if args.html is not None:
+        if server is None:
             loaded = [(label, s() if callable(s) else s) for label, s in scenes]
             write_atomic(args.html, page_html(title, loaded))
             print(f"wrote {args.html} ({Path(args.html).stat().st_size / 1e6:.1f} MB)")
             return 0
     except (GraspdError, InvalidArgumentError) as exc:
-        if args.html is None and "server" in locals():
+        if server is not None:
             server.close()
         print(f"graspd: error: {exc}", file=sys.stderr)
         return 2
