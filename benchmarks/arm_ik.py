@@ -18,10 +18,7 @@ numerical IK on arms without a closed form, xarm7 and kinova.
 
 from __future__ import annotations
 
-import contextlib
-import os
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -74,34 +71,21 @@ def _pose_errors(d: ArmDescription, q: np.ndarray, poses: np.ndarray):
     return pos, np.arccos(np.clip((tr - 1) / 2, -1, 1))
 
 
-@contextlib.contextmanager
-def _quiet_stdout():
-    """pybullet's C code prints URDF warnings on file descriptor 1, which would break --json."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
 def _pybullet(d: ArmDescription, poses: np.ndarray, tries: int = 16) -> dict:
     import pybullet as pb
 
     from services.arms.numeric_ik import seed_grid
-    from services.robot.baxter_urdf import PACKAGE_PREFIX
+    from services.common.native_output import quiet_stdout
+    from services.common.robot_data import with_absolute_mesh_paths
 
     chain = d.chain
     with tempfile.TemporaryDirectory() as tmp:
-        text = Path(d.urdf).read_text().replace(PACKAGE_PREFIX, f"{share()}/")
+        text = with_absolute_mesh_paths(Path(d.urdf).read_text())
         path = Path(tmp) / "arm.urdf"
         path.write_text(text)
         cid = pb.connect(pb.DIRECT)
         try:
-            with _quiet_stdout():
+            with quiet_stdout():
                 robot = pb.loadURDF(str(path), useFixedBase=True, physicsClientId=cid)
             index, links = {}, {}
             for i in range(pb.getNumJoints(robot, physicsClientId=cid)):
@@ -125,7 +109,7 @@ def _pybullet(d: ArmDescription, poses: np.ndarray, tries: int = 16) -> dict:
                 world_base[:3, :3] = Rotation.from_quat(state[5]).as_matrix()
                 world_base[:3, 3] = state[4]
                 tool = world_base @ tool
-            quats = Rotation.from_quat(Rotation.from_matrix(tool[:, :3, :3]).as_quat()).as_quat()
+            quats = Rotation.from_matrix(tool[:, :3, :3]).as_quat()
             tip = links[d.tool_link]
 
             def reset(q):
@@ -149,7 +133,6 @@ def _pybullet(d: ArmDescription, poses: np.ndarray, tries: int = 16) -> dict:
                 return bool(pos[0] <= 1e-3 and rot[0] <= np.radians(0.5) and inside)
 
             n = len(poses)
-            solved_once = 0
             t = time.perf_counter()
             results = []
             for i in range(n):

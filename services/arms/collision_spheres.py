@@ -25,15 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
-from services.arms.description import ArmDescription, share
+from services.arms.description import ArmDescription
 from services.arms.urdf_chain import _origin
+from services.common.robot_data import resolve_mesh_path
 
 TARGET_RADIUS = 0.06  # metres: a link longer than about twice this gets more than one sphere
 MAX_SPHERES = 24
 SAMPLES = 3000
 ALWAYS_SAMPLES = 1000
 ALWAYS_FRACTION = 0.9
-PACKAGE = "package://example-robot-data/"
 
 
 @dataclass(frozen=True)
@@ -111,15 +111,6 @@ class Spheres:
         return hit
 
 
-def _resolve(filename: str, urdf: Path) -> Path:
-    if filename.startswith(PACKAGE):
-        return share() / filename[len(PACKAGE) :]
-    if filename.startswith("package://"):
-        raise FileNotFoundError(f"cannot resolve {filename} (only {PACKAGE} paths)")
-    p = Path(filename.removeprefix("file://"))
-    return p if p.is_absolute() else urdf.parent / p
-
-
 def _surface(geom: ET.Element, urdf: Path, rng: np.random.Generator) -> np.ndarray:
     """(S, 3) points on one collision geometry's surface, in its element's frame."""
     mesh = geom.find("mesh")
@@ -128,7 +119,7 @@ def _surface(geom: ET.Element, urdf: Path, rng: np.random.Generator) -> np.ndarr
 
         from services.arms.meshes import read_mesh
 
-        path = _resolve(mesh.get("filename"), urdf)
+        path = resolve_mesh_path(mesh.get("filename"), urdf)
         m = read_mesh(path)
         scale = np.array([float(v) for v in mesh.get("scale", "1 1 1").split()])
         pts, _ = trimesh.sample.sample_surface(m, SAMPLES, seed=int(rng.integers(2**31)))

@@ -21,3 +21,21 @@ def example_robot_data_share() -> Path:
     raise FileNotFoundError(
         "example-robot-data's Baxter URDF is not installed (pip install example-robot-data==6.0.0)"
     )
+
+
+def with_absolute_mesh_paths(urdf_text: str, share: Path | None = None) -> str:
+    """A URDF's text with its ``package://example-robot-data/`` paths made absolute (under
+    ``share``, default the installed package's), so that pybullet loads it from anywhere."""
+    root = (share or example_robot_data_share()).as_posix().rstrip("/") + "/"
+    return urdf_text.replace(PACKAGE_PREFIX, root)
+
+
+def resolve_mesh_path(filename: str, urdf: Path) -> Path:
+    """A URDF mesh filename as a path: ``package://example-robot-data/`` in the installed
+    package, ``file://`` or absolute as given, anything else beside the URDF."""
+    if filename.startswith(PACKAGE_PREFIX):
+        return example_robot_data_share() / filename[len(PACKAGE_PREFIX) :]
+    if filename.startswith("package://"):
+        raise FileNotFoundError(f"cannot resolve {filename} (only {PACKAGE_PREFIX} paths)")
+    path = Path(filename.removeprefix("file://"))
+    return path if path.is_absolute() else Path(urdf).parent / path

@@ -23,6 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from services.arms.urdf_chain import rpy_matrix
+from services.common.robot_data import PACKAGE_PREFIX
+
 ARM_JOINTS = (
     "right_s0",
     "right_s1",
@@ -35,7 +38,6 @@ ARM_JOINTS = (
 END_EFFECTOR_LINK = "right_gripper"
 BASE_LINK = "base"
 _URDF_REL = Path("share/example-robot-data/robots/baxter_description/urdf/baxter.urdf")
-PACKAGE_PREFIX = "package://example-robot-data/"
 # Environment override for the URDF location (a container that copies it elsewhere).
 URDF_ENV = "GRASPD_BAXTER_URDF"
 
@@ -66,22 +68,9 @@ def resolve_package_path(filename: str, urdf_path: Path) -> Path:
     return Path(filename)
 
 
-def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
-    """URDF roll-pitch-yaw (fixed axes x, y, z) -> 3 x 3 rotation Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
 def origin_transform(xyz: np.ndarray, rpy: np.ndarray) -> np.ndarray:
     t = np.eye(4)
-    t[:3, :3] = rpy_matrix(rpy)
+    t[:3, :3] = rpy_matrix(*rpy)
     t[:3, 3] = xyz
     return t
 

@@ -25,7 +25,12 @@ from pathlib import Path
 
 from graspd.schema.files import write_atomic
 from services.common.gripper_geometry import FINGER_SLOT_OFFSET
-from services.common.robot_data import PACKAGE_PREFIX, URDF_RELATIVE, example_robot_data_share
+from services.common.robot_data import (
+    PACKAGE_PREFIX,
+    URDF_RELATIVE,
+    example_robot_data_share,
+    with_absolute_mesh_paths,
+)
 
 __all__ = ["PACKAGE_PREFIX", "URDF_RELATIVE", "example_robot_data_share"]
 
@@ -56,7 +61,7 @@ def _move_finger_slot(text: str) -> str:
 
 def process_urdf_text(text: str, share: Path, visuals: bool) -> str:
     """The shipped URDF text -> absolute mesh paths, wide finger slot, visuals kept or dropped."""
-    text = text.replace(PACKAGE_PREFIX, share.as_posix().rstrip("/") + "/")
+    text = with_absolute_mesh_paths(text, share)
     text = _move_finger_slot(text)
     # The empty base link makes pybullet warn on every load; a fixed base ignores its mass.
     text = text.replace(

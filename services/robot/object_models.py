@@ -18,10 +18,8 @@ pose is the mesh's pose.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import hashlib
-import os
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -30,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from graspd.schema.files import write_atomic
+from services.common.native_output import quiet_stdout
 from services.common.objects import TEST_OBJECTS, ObjectInfo, load_mesh
 
 ASSETS_DIR = Path(__file__).resolve().parent / "assets"
@@ -130,19 +129,6 @@ def convex_hulls(info: ObjectInfo, vertices: np.ndarray, faces: np.ndarray) -> l
     return [farthest_point_subset(h, MAX_HULL_VERTICES) for h in vhacd_parts(mesh)]
 
 
-@contextlib.contextmanager
-def _quiet_stdout():
-    """V-HACD prints hundreds of progress lines on the C-level stdout; keep them off ours."""
-    fd = os.dup(1)
-    try:
-        with open(os.devnull, "w") as devnull:
-            os.dup2(devnull.fileno(), 1)
-            yield
-    finally:
-        os.dup2(fd, 1)
-        os.close(fd)
-
-
 def vhacd_parts(mesh) -> list[np.ndarray]:
     """The mesh's convex parts by V-HACD (VHACD_PARAMS), its progress lines kept off stdout."""
     import pybullet as pb
@@ -152,7 +138,7 @@ def vhacd_parts(mesh) -> list[np.ndarray]:
         with tempfile.TemporaryDirectory() as tmp:
             src, out, log = (Path(tmp) / n for n in ("in.obj", "out.obj", "log.txt"))
             mesh.export(src)
-            with _quiet_stdout():
+            with quiet_stdout():
                 pb.vhacd(str(src), str(out), str(log), physicsClientId=client, **VHACD_PARAMS)
             return read_hulls_obj(out.read_text())
     finally:

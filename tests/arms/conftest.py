@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from services.robot.baxter_urdf import PACKAGE_PREFIX, example_robot_data_share
+from services.common.robot_data import example_robot_data_share, with_absolute_mesh_paths
 
 # name: (URDF under robots/, base link, tool link)
 ARMS = {
@@ -28,8 +28,7 @@ def urdf_path(name: str) -> Path:
 
 def pybullet_copy(name: str, folder: Path) -> Path:
     """The URDF with absolute mesh paths, which pybullet loads from anywhere."""
-    share = example_robot_data_share()
-    text = urdf_path(name).read_text().replace(PACKAGE_PREFIX, f"{share}/")
+    text = with_absolute_mesh_paths(urdf_path(name).read_text())
     out = folder / f"{name}.urdf"
     out.write_text(text)
     return out

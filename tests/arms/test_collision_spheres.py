@@ -8,9 +8,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from services.arms.collision_spheres import TARGET_RADIUS, _resolve, arm_spheres, link_frames
+from services.arms.collision_spheres import TARGET_RADIUS, arm_spheres, link_frames
 from services.arms.description import preset
 from services.arms.urdf_chain import _origin
+from services.common.robot_data import resolve_mesh_path
 
 
 @pytest.mark.parametrize("name", ["panda", "ur5"])
@@ -31,7 +32,9 @@ def test_spheres_enclose_every_collision_mesh_vertex(name):
             mesh = col.find("geometry/mesh")
             if mesh is None:
                 continue
-            v = trimesh.load(str(_resolve(mesh.get("filename"), d.urdf)), force="mesh").vertices
+            v = trimesh.load(
+                str(resolve_mesh_path(mesh.get("filename"), d.urdf)), force="mesh"
+            ).vertices
             o = t @ _origin(col.find("origin"))
             v = v @ o[:3, :3].T + o[:3, 3]
             dist = np.linalg.norm(v[:, None] - s.centre[mine][None], axis=2) - s.radius[mine]
