@@ -183,23 +183,20 @@ def _srdf_disabled(srdf: Path | None) -> set[frozenset[str]]:
     return {frozenset((e.get("link1"), e.get("link2"))) for e in root.iter("disable_collisions")}
 
 
-def link_frames(d: ArmDescription) -> tuple[dict[str, tuple[int, np.ndarray]], set[frozenset]]:
-    """Each link rigidly attached to the chain: (chain frame, T_frame_link); and the pairs of
-    links a joint joins."""
+def link_frames(d: ArmDescription) -> dict[str, tuple[int, np.ndarray]]:
+    """Each link rigidly attached to the chain: (chain frame, T_frame_link)."""
     root = ET.parse(str(d.urdf)).getroot()
     chain_index = {j.name: i for i, j in enumerate(d.chain.joints)}
     children: dict[str, list[ET.Element]] = {}
     for j in root.findall("joint"):
         children.setdefault(j.find("parent").get("link"), []).append(j)
     frames = {d.base_link: (-1, np.eye(4))}
-    joined: set[frozenset] = set()
     todo = [d.base_link]
     while todo:
         link = todo.pop()
         frame, t = frames[link]
         for j in children.get(link, []):
             child = j.find("child").get("link")
-            joined.add(frozenset((link, child)))
             if j.get("name") in chain_index:
                 frames[child] = (chain_index[j.get("name")], np.eye(4))
             elif j.get("type", "fixed") == "fixed":
@@ -207,7 +204,7 @@ def link_frames(d: ArmDescription) -> tuple[dict[str, tuple[int, np.ndarray]], s
             else:
                 continue  # a joint off the chain (the fingers): not part of the arm's body
             todo.append(child)
-    return frames, joined
+    return frames
 
 
 _BUILT: dict[tuple, Spheres] = {}
@@ -223,7 +220,7 @@ def arm_spheres(d: ArmDescription) -> Spheres:
 
 def _build(d: ArmDescription) -> Spheres:
     rng = np.random.default_rng(0)
-    frames, _ = link_frames(d)
+    frames = link_frames(d)
     root = ET.parse(str(d.urdf)).getroot()
     frame_of, centre, radius, link_of = [], [], [], []
     for link in root.findall("link"):

@@ -32,7 +32,7 @@ def _rx(angle: float) -> np.ndarray:
     return rpy_matrix(angle, 0.0, 0.0)
 
 
-RX_P, RX_M = _rx(np.pi / 2), _rx(-np.pi / 2)
+RX_P = _rx(np.pi / 2)  # joint 7's origin rotation
 
 
 def _rz(q: np.ndarray) -> np.ndarray:
@@ -132,7 +132,7 @@ def panda_ik(chain: Chain, poses: np.ndarray, q7: np.ndarray) -> tuple[np.ndarra
                 x5 = np.cross(y5, z5)
                 x4 = c4[..., None] * x3 + s4[..., None] * z3
                 # link 5 -> 6 and link 4 -> 5 about z: q = atan2(row 1, row 0) of the relative
-                # rotation, each row a dot product (RX_P's and RX_M's columns are axes)
+                # rotation, each row a dot product (the joint origins' Rx(+-pi/2) columns are axes)
                 q5 = np.arctan2(-_dot(nrm, x5), _dot(x4, x5))
                 q6 = np.arctan2(_dot(z5, x6), _dot(x5, x6))
                 for c in range(2):

@@ -37,7 +37,7 @@ from services.arms.description import ArmDescription
 from services.planner.averaging import averaged_positions
 from services.planner.inputs import GraspBatch
 from services.planner.params import PlannerParams
-from services.planner.planning import COUNTED_AS, Plan, PlanResult, PruneReason
+from services.planner.planning import Plan, PlanResult, PruneReason, pruned_counts
 from services.planner.utility import utility_terms
 
 FINGER_THICKNESS = 0.01  # m, along the closing direction
@@ -189,8 +189,9 @@ class ArmPlanner:
         last_reason = reasons.copy()
         t = time.perf_counter()
         gripper_ok = np.zeros(n, dtype=bool)
-        gripper_ok[idx] = self._gripper_clear(
-            _poses(rot[idx], tcp_pos[idx]), widths[idx], obstacles, params
+        solvable = idx[inside.any(axis=1)]  # the others are pruned already
+        gripper_ok[solvable] = self._gripper_clear(
+            _poses(rot[solvable], tcp_pos[solvable]), widths[solvable], obstacles, params
         )
         seconds["collision_gripper"] = time.perf_counter() - t
         t = time.perf_counter()
@@ -251,10 +252,7 @@ class ArmPlanner:
         seconds["averaging"] = time.perf_counter() - t
         plans = self._rank(grasps, surv, final_pos, chosen, averaged, neighbours, q_ref, params)
         seconds["total"] = time.perf_counter() - t0
-        pruned = {"width": 0, "no_ik": 0, "joint_limits": 0, "collision": 0}
-        for r in reasons[reasons != PruneReason.PLANNED]:
-            pruned[COUNTED_AS[PruneReason(int(r))]] += 1
-        return PlanResult(plans, pruned, n, seconds, reasons)
+        return PlanResult(plans, pruned_counts(reasons), n, seconds, reasons)
 
     def _follow(self, q_grasp, rot, tcp_pos, approach, params):
         """Configurations (N, samples + 1, dof): pre-grasp ... grasp, then the lift; ok where

@@ -9,6 +9,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 from pydantic_settings import SettingsConfigDict
@@ -313,7 +314,7 @@ def _robot_files(value: str) -> dict[str, str]:
     out = {}
     for path in filter(None, (v.strip() for v in value.split(","))):
         try:
-            name = json.loads(open(path).read()).get("name")
+            name = json.loads(Path(path).read_text()).get("name")
         except (OSError, ValueError, AttributeError) as exc:
             raise InvalidArgumentError("robot_descriptions", f"{path}: {exc}") from None
         if not name:

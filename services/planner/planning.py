@@ -157,6 +157,17 @@ class PlanResult:
     reasons: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
 
 
+def pruned_counts(reasons: np.ndarray) -> dict[str, int]:
+    """How many grasps each of the API's four counts (PRUNE_REASONS) pruned, from the finer
+    reasons per grasp."""
+    pruned = dict.fromkeys(PRUNE_REASONS, 0)
+    values, counts = np.unique(reasons, return_counts=True)
+    for value, count in zip(values, counts, strict=True):
+        if value != PruneReason.PLANNED:
+            pruned[COUNTED_AS[PruneReason(value)]] += int(count)
+    return pruned
+
+
 def _no_rows() -> np.ndarray:
     return np.zeros(0, dtype=np.int64)
 
@@ -256,12 +267,8 @@ class _PlanState:
         self.seconds[key] = self.seconds.get(key, 0.0) + time.perf_counter() - since
 
     def result(self, plans: list[Plan]) -> PlanResult:
-        pruned = dict.fromkeys(PRUNE_REASONS, 0)
-        values, counts = np.unique(self.reasons, return_counts=True)
-        for value, count in zip(values, counts, strict=True):
-            if value != PruneReason.PLANNED:
-                pruned[COUNTED_AS[PruneReason(value)]] += int(count)
         self.seconds["total"] = time.perf_counter() - self.t0
+        pruned = pruned_counts(self.reasons)
         return PlanResult(plans, pruned, len(self.grasps), self.seconds, self.reasons)
 
 

@@ -20,7 +20,7 @@ def test_spheres_enclose_every_collision_mesh_vertex(name):
 
     d = preset(name)
     s = arm_spheres(d)
-    frames, _ = link_frames(d)
+    frames = link_frames(d)
     root = ET.parse(str(d.urdf)).getroot()
     checked = 0
     for link in root.findall("link"):
