@@ -30,6 +30,7 @@ from graspd.clutter.records import (
     read_results,
 )
 from graspd.clutter.summary import summarize
+from graspd.schema import wire
 from graspd.schema.files import write_atomic
 from graspd.v1 import detection_pb2, planning_pb2, robot_pb2
 
@@ -47,7 +48,7 @@ def prune_reason_counts(reasons) -> dict[str, int]:
     counts: dict[str, int] = {}
     for r in reasons:
         if r:
-            name = planning_pb2.PruneReason.Name(r).removeprefix("PRUNE_REASON_").lower()
+            name = wire.prune_reason_name(r)
             counts[name] = counts.get(name, 0) + 1
     return dict(sorted(counts.items()))
 
@@ -396,7 +397,6 @@ class ClutterRunner:
         if not (self.config.record_scenes or self.on_scene is not None):
             return
         from graspd.grasps import GraspSet
-        from graspd.schema import wire
         from graspd.viewer.runs import attempt_label, attempt_title
         from graspd.viewer.scene import Scene, scene_path
 

@@ -12,7 +12,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from graspd.schema.errors import InvalidArgumentError
-from graspd.v1 import geometry_pb2, grasp_pb2, image_pb2, point_cloud_pb2
+from graspd.v1 import geometry_pb2, grasp_pb2, image_pb2, planning_pb2, point_cloud_pb2
 
 DataType = point_cloud_pb2.PointField.DataType
 _NUMPY_OF = {
@@ -304,3 +304,9 @@ def pose_from_matrix(matrix: object, field: str = "camera_pose") -> geometry_pb2
     from graspd.schema.transforms import quaternions_from_rotations
 
     return pose(t[:3, 3], quaternions_from_rotations(r)[0])
+
+
+def prune_reason_name(value: int) -> str:
+    """A PruneReason as the records and the viewer name it: lower case, no prefix
+    ("gripper_collision"; "unspecified" for a planned grasp)."""
+    return planning_pb2.PruneReason.Name(value).removeprefix("PRUNE_REASON_").lower()

@@ -67,13 +67,10 @@ class Scene:
 
     def with_plans(self, response, chosen: int = -1) -> Scene:
         """The planner's PlanGraspsResponse for these grasps (in their order)."""
-        from graspd.v1 import planning_pb2
+        from graspd.schema.wire import prune_reason_name
 
         n = len(self.grasps)
-        reasons = [
-            planning_pb2.PruneReason.Name(r).removeprefix("PRUNE_REASON_").lower()
-            for r in response.reasons
-        ]
+        reasons = [prune_reason_name(r) for r in response.reasons]
         if len(reasons) != n:  # a planner that gives no reasons: the planned ones are known
             reasons = ["pruned"] * n
         utilities = np.full(n, np.nan)
